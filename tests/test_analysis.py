@@ -13,8 +13,7 @@ from pathlib import Path
 import pytest
 from rosbags.rosbag2 import Reader
 
-from pmeds_ros.analysis.run_data import load_run, offline_metrics
-from pmeds_ros.analyze_command import compare
+from pmeds_ros.analysis.run_data import compare, load_run, offline_metrics
 from pmeds_ros.bagio import RECORDED_TOPICS, message_class
 from pmeds_ros.config import CONFIG_DIR
 from pmeds_ros.orchestrator import domain_lock

@@ -3,7 +3,8 @@ step's state, the magnet forces at the coupling steps and the live final metrics
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
+from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
@@ -102,3 +103,17 @@ def offline_metrics(run: RunData) -> dict[str, PointMetrics]:
         run.time_step,
         run.scenario.run.settle_time,
     )
+
+
+def compare(offline: dict[str, PointMetrics], live: dict[str, dict[str, float]]) -> float:
+    """Largest relative difference between offline and live metrics (0 when equal)."""
+    if set(offline) != set(live):
+        raise ValueError(f"measuring points differ: offline {sorted(offline)}, live {sorted(live)}")
+    worst = 0.0
+    for point, metrics in offline.items():
+        for name, value in asdict(metrics).items():
+            other = live[point][name]
+            if math.isnan(value) and math.isnan(other):
+                continue
+            worst = max(worst, abs(value - other) / max(abs(value), abs(other), 1e-300))
+    return worst

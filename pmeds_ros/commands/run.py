@@ -8,6 +8,14 @@ from pathlib import Path
 from pmeds_ros.config import DEFAULT_SCENARIO, load_scenario
 from pmeds_ros.orchestrator import RunError, RunOptions, run, summary
 
+HELP = "run a scenario through the ROS 2 node graph and record it to bags/<name>/"
+DESCRIPTION = (
+    "Start the track, force, dynamics, metrics and recorder nodes as separate processes "
+    "(LOCALHOST discovery, a run-specific ROS_DOMAIN_ID), run the scenario in lockstep on simulated time, "
+    "record every topic to a rosbag2 bag (MCAP) and print the ride summary. Ctrl-C stops every node and "
+    "leaves a readable bag. Exit status 0 on success."
+)
+
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(

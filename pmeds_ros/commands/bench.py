@@ -31,6 +31,13 @@ from pmeds_ros.physics.force_tables import load_tables
 from pmeds_ros.physics.levitation import track_forces
 from pmeds_ros.physics.simulation import prepare, simulate
 
+HELP = "benchmark the force tables, the node graph or the full car and print the figures"
+DESCRIPTION = (
+    "Print measured speed figures. `forces`: time per call of the tabulated forces for 48 units, "
+    "against the direct Fourier model, with the table's error. `graph`: the single-unit rig's graph against a "
+    "bare ping-pong chain. `car`: real-time factors of the full car, monolithic and through the graph."
+)
+
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
@@ -58,7 +65,7 @@ def machine() -> str:
     )
 
 
-def run(args: argparse.Namespace) -> int:
+def execute(args: argparse.Namespace) -> int:
     if args.what == "car":
         return bench_car(args)
     return bench_graph(args) if args.what == "graph" else bench_forces(args)
@@ -142,7 +149,7 @@ def bench_forces(args: argparse.Namespace) -> int:
 
 
 def bare_chain(n_steps: int, n_dof: int, n_units: int, span: int) -> float:
-    """Steps per second of the bare chain (`graph_bench`), in a ROS domain of its own."""
+    """Steps per second of the bare chain (`benchmarks.bare_chain`), in a ROS domain of its own."""
     with domain_lock(None) as domain:
         env = node_environment(domain, "LOCALHOST")
         procs = {
@@ -150,7 +157,7 @@ def bare_chain(n_steps: int, n_dof: int, n_units: int, span: int) -> float:
                 [
                     sys.executable,
                     "-m",
-                    "pmeds_ros.graph_bench",
+                    "pmeds_ros.benchmarks.bare_chain",
                     role,
                     *(str(a) for a in (n_steps, n_dof, n_units, span)),
                 ],

@@ -14,6 +14,13 @@ from pmeds_ros.physics.force_tables import load_tables
 from pmeds_ros.physics.linear_model import linearise, modes
 from pmeds_ros.physics.simulation import build_vehicle
 
+HELP = "trim and linearise a scenario's vehicle; print natural frequencies, damping ratios and mode shapes"
+DESCRIPTION = (
+    "Find the static trim (the levitation gaps at which the lift carries the static loads at the "
+    "scenario's speed), linearise the vehicle there (suspension, guidance and the magnet forces' derivatives) and "
+    "print its undamped natural frequencies with modal damping ratios and the DOFs that move in each mode."
+)
+
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(

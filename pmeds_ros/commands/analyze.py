@@ -5,16 +5,23 @@ summary tables."""
 from __future__ import annotations
 
 import argparse
-import math
 from dataclasses import asdict
 from pathlib import Path
 
 from pmeds_ros.analysis.plots import plot_gaps_forces, plot_histories, plot_psds
-from pmeds_ros.analysis.run_data import load_run, offline_metrics
+from pmeds_ros.analysis.run_data import compare, load_run, offline_metrics
 from pmeds_ros.analysis.tables import Row, write_tables
 from pmeds_ros.physics.ride_metrics import PointMetrics, grade
 
 TOLERANCE = 1e-9  # relative: offline and live metrics come from the same code and data
+
+
+HELP = "recompute a bag's ride metrics offline, check them against the live ones, plot and tabulate"
+DESCRIPTION = (
+    "Read bags with rosbags, recompute every ride metric with the metrics node's code (and check it "
+    "equals the live metrics recorded in the bag; exit status 1 if not), write PNG plots (time histories, "
+    "acceleration PSDs with the Sperling weighting, gaps and forces) and tables (CSV, JSON, Markdown)."
+)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -26,20 +33,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="where the plots and tables go (default: <bag>/analysis for one bag; bags/analysis for several)",
     )
     parser.add_argument("--no-plots", action="store_true", help="tables only")
-
-
-def compare(offline: dict[str, PointMetrics], live: dict[str, dict[str, float]]) -> float:
-    """Largest relative difference between offline and live metrics (0 when equal)."""
-    if set(offline) != set(live):
-        raise ValueError(f"measuring points differ: offline {sorted(offline)}, live {sorted(live)}")
-    worst = 0.0
-    for point, metrics in offline.items():
-        for name, value in asdict(metrics).items():
-            other = live[point][name]
-            if math.isnan(value) and math.isnan(other):
-                continue
-            worst = max(worst, abs(value - other) / max(abs(value), abs(other), 1e-300))
-    return worst
 
 
 def rows_of(run_name: str, metrics: dict[str, PointMetrics]) -> list[Row]:

@@ -23,6 +23,14 @@ from pmeds_ros.physics.scenario import Scenario
 DEFAULT_SWEEP = CONFIG_DIR / "sweep.yaml"
 
 
+HELP = "the seed's study: speed x load x design through the graph, in parallel, resumable; figures and report"
+DESCRIPTION = (
+    "Run every combination of the sweep file through the node graph (each run in its own ROS "
+    "domain, --workers at a time; a run whose bag is complete is skipped), then write the seed's figure "
+    "families (Figs 21-25) as PNG, a results table and report.md."
+)
+
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("sweep", nargs="?", type=Path, default=DEFAULT_SWEEP, help="sweep YAML (default: %(default)s)")
     parser.add_argument(

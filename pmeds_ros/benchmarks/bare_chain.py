@@ -6,7 +6,7 @@ and the track, then publishes VehicleState; `track` answers the clock with
 TrackExcitation messages of SPAN steps, one message ahead, like the track node; `forces`
 answers when it has both; `sink` subscribes to everything (the recorder's load without
 the writing). Same QoS, message loop (FastLoop) and priorities as the rig.
-Run one role: python -m pmeds_ros.graph_bench ROLE N_STEPS N_DOF N_UNITS SPAN
+Run one role: python -m pmeds_ros.benchmarks.bare_chain ROLE N_STEPS N_DOF N_UNITS SPAN
 """
 
 from __future__ import annotations

@@ -19,6 +19,12 @@ import yaml
 
 from pmeds_ros.bagio import message_class
 
+HELP = "watch a running rig: list topics, echo messages as YAML, measure rates (like ros2 topic)"
+DESCRIPTION = (
+    "A small rclpy subscriber for users without a ROS installation. Join the run's domain with "
+    "--domain-id (printed by `pmeds-ros run`) or ROS_DOMAIN_ID."
+)
+
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     actions = parser.add_subparsers(dest="action", required=True, metavar="ACTION")
@@ -55,7 +61,7 @@ def to_plain(value: Any) -> Any:
     return value
 
 
-def run(args: argparse.Namespace) -> int:
+def execute(args: argparse.Namespace) -> int:
     if args.domain_id is not None:
         os.environ["ROS_DOMAIN_ID"] = str(args.domain_id)
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")

@@ -19,6 +19,14 @@ T = TypeVar("T")
 STUDY_GROUPS = ("blocks", "magnet", "plate", "conductivity", "gap")
 
 
+HELP = "reproduce the seed's electromagnetic design studies (Figs 3-13) as PNG plots, CSV tables and a summary"
+DESCRIPTION = (
+    "Reproduce the seed's design studies: damping force versus magnet size (Figs 3-4), the "
+    "levitation-to-damping ratio under the load constraint (Fig 5), damping force versus speed, plate thickness, "
+    "conductivity, temperature and gap (Figs 6-13), and the lift per block count. Prints where each optimum lies."
+)
+
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--config", type=Path, default=DEFAULT_ELECTROMAGNETICS, help="electromagnetics YAML (default: %(default)s)"
@@ -43,7 +51,7 @@ def _progress(quiet: bool):  # type: ignore[no-untyped-def]
     return wrap
 
 
-def run(args: argparse.Namespace) -> int:
+def execute(args: argparse.Namespace) -> int:
     model = load_electromagnetics(args.config)
     studies = DesignStudies(model, progress=_progress(args.quiet))
     groups = args.only or list(STUDY_GROUPS)

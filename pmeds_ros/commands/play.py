@@ -19,6 +19,13 @@ from rosbags.rosbag2 import Reader
 
 from pmeds_ros.bagio import RECORDED_TOPICS, message_class
 
+HELP = "republish a bag's topics with /clock, paced on its simulated time (like ros2 bag play)"
+DESCRIPTION = (
+    "Republish every recorded topic of a bag (or --topics), with the original serialised "
+    "messages, stamps and order, paced at --rate x real time on the recorded simulated time, so that external "
+    "tools and controllers can run again against recorded data."
+)
+
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("bag", type=Path, help="bag folder written by `pmeds-ros run`")

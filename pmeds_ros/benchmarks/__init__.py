@@ -1,0 +1,1 @@
+"""Benchmark helpers run as processes of their own (the bare transport chain)."""
