@@ -15,10 +15,8 @@ from rosbags.rosbag2 import Reader, ReaderError
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 from rosbags.typesys.store import Typestore
 
-from pmeds_ros.physics.ride_metrics import METRIC_FIELDS
-
-FloatArray = np.ndarray[Any, np.dtype[np.floating[Any]]]
-IntArray = np.ndarray[Any, np.dtype[np.integer[Any]]]
+from pmeds_ros.physics.arrays import FloatArray, IntArray
+from pmeds_ros.physics.ride.metrics import METRIC_FIELDS
 
 MSG_DIR = Path(__file__).resolve().parent.parent / "msg_defs" / "pmeds_msgs" / "msg"
 

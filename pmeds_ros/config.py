@@ -13,7 +13,7 @@ from typing import Any, TypeVar
 import yaml
 from pydantic import TypeAdapter, ValidationError
 
-from pmeds_ros.physics.electromagnetics import Electromagnetics
+from pmeds_ros.physics.electromagnetics.model import Electromagnetics
 from pmeds_ros.physics.scenario import Scenario
 
 T = TypeVar("T")
@@ -47,8 +47,10 @@ def validate(cls: type[T], data: dict[str, Any], source: str) -> T:
         lines = []
         for err in exc.errors():
             key = ".".join(str(p) for p in err["loc"]) or "(top level)"
-            got = "" if err["type"] == "missing" else f" (got {err.get('input')!r})"
+            shown = err["type"] != "missing" and not isinstance(err.get("input"), dict)  # a mapping is too long
+            got = f" (got {err.get('input')!r})" if shown else ""
             message = "unknown key" if err["type"] == "unexpected_keyword_argument" else err["msg"]
+            message = message.removeprefix("Value error, ")
             lines.append(f"{source}: {key}: {message}{got}")
         raise ConfigError("\n".join(lines)) from None
 

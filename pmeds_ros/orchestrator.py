@@ -25,8 +25,8 @@ from typing import IO, Any
 import yaml
 
 from pmeds_ros.bagio import final_metrics
-from pmeds_ros.physics.force_tables import load_tables
-from pmeds_ros.physics.ride_metrics import METRIC_FIELDS, PEAK_LIMIT, RMS_LIMIT, grade
+from pmeds_ros.physics.electromagnetics.force_tables import load_tables
+from pmeds_ros.physics.ride.metrics import METRIC_FIELDS, PEAK_LIMIT, RMS_LIMIT, grade
 from pmeds_ros.physics.scenario import Scenario
 
 NODES = ("recorder", "metrics", "track", "forces", "dynamics")

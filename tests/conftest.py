@@ -13,9 +13,9 @@ os.environ["OPENBLAS_NUM_THREADS"] = os.environ["OMP_NUM_THREADS"] = "1"
 import pytest
 
 from pmeds_ros.config import load_electromagnetics
-from pmeds_ros.physics.conductor import Plate
-from pmeds_ros.physics.electromagnetics import Electromagnetics
-from pmeds_ros.physics.halbach import HalbachArray
+from pmeds_ros.physics.electromagnetics.conductor import Plate
+from pmeds_ros.physics.electromagnetics.halbach import HalbachArray
+from pmeds_ros.physics.electromagnetics.model import Electromagnetics
 
 
 @pytest.fixture(scope="session", autouse=True)

@@ -12,13 +12,13 @@ import pytest
 from scipy.linalg import eigh
 
 from pmeds_ros.config import CONFIG_DIR, load_scenario
-from pmeds_ros.physics.car import CarSpec
 from pmeds_ros.physics.constants import STANDARD_GRAVITY
-from pmeds_ros.physics.force_tables import ForceTables, load_tables
-from pmeds_ros.physics.linear_model import LinearModel, linearise, modes
+from pmeds_ros.physics.electromagnetics.force_tables import ForceTables, load_tables
 from pmeds_ros.physics.scenario import Scenario
-from pmeds_ros.physics.simulation import build_vehicle, simulate
-from pmeds_ros.physics.vehicle import Vehicle
+from pmeds_ros.physics.simulation.monolithic import build_vehicle, simulate
+from pmeds_ros.physics.vehicles.car import CarSpec
+from pmeds_ros.physics.vehicles.linear_model import LinearModel, linearise, modes
+from pmeds_ros.physics.vehicles.vehicle import Vehicle
 
 CAR = CONFIG_DIR / "vehicle.yaml"
 

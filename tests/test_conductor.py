@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from pmeds_ros.physics.conductor import (
+from pmeds_ros.physics.constants import MU0
+from pmeds_ros.physics.electromagnetics.conductor import (
     ALUMINIUM,
     COPPER,
     Plate,
@@ -14,7 +15,6 @@ from pmeds_ros.physics.conductor import (
     seed_skin_depth,
     skin_depth,
 )
-from pmeds_ros.physics.constants import MU0
 
 
 def transfer_solution(s: float, kv: float, plate: Plate) -> complex:

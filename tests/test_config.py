@@ -8,7 +8,7 @@ import pytest
 import yaml
 
 from pmeds_ros.config import DEFAULT_ELECTROMAGNETICS, ConfigError, load_electromagnetics, load_scenario
-from pmeds_ros.physics.car import CarSpec
+from pmeds_ros.physics.vehicles.car import CarSpec
 
 
 def write(tmp_path: Path, change: dict[str, object], remove: tuple[str, ...] = ()) -> Path:
@@ -84,11 +84,11 @@ CAR = DEFAULT_ELECTROMAGNETICS.parent / "vehicle.yaml"
     [
         ("run.coupling_steps=7", "must be a whole number of blocks of coupling_steps (7)"),
         ("run.coupling_steps=0", "run.coupling_steps: Input should be greater than or equal to 1"),
-        ("vehicle.model=train", "vehicle: Input tag 'train' found using 'model' does not match"),
-        ("vehicle.load=crowded", "vehicle.car.load: Input should be 'empty', 'rated' or 'overload'"),
-        ("vehicle.body.mass=-5", "vehicle.car.body.mass: Input should be greater than 0"),
-        ("vehicle.units.gauge=0", "vehicle.car.units.gauge: Input should be greater than 0"),
-        ("track.lateral=fra_class_9_lateral", "track.lateral: Input should be"),
+        ("vehicle.model=train", "vehicle: unknown vehicle model 'train'; registered: single_unit, car"),
+        ("vehicle.load=crowded", "vehicle.load: Input should be 'empty', 'rated' or 'overload'"),
+        ("vehicle.body.mass=-5", "vehicle.body.mass: Input should be greater than 0"),
+        ("vehicle.units.gauge=0", "vehicle.units.gauge: Input should be greater than 0"),
+        ("track.lateral=fra_class_9_lateral", "track.lateral: unknown PSD 'fra_class_9_lateral'"),
         ("track.vertical=german_low_lateral", "track"),
     ],
 )

@@ -20,8 +20,8 @@ from pmeds_ros.bagio import read_messages, state_history
 from pmeds_ros.config import DEFAULT_SCENARIO, load_scenario
 from pmeds_ros.orchestrator import domain_lock
 from pmeds_ros.physics.control import skyhook
-from pmeds_ros.physics.force_tables import load_tables
-from pmeds_ros.physics.simulation import simulate
+from pmeds_ros.physics.electromagnetics.force_tables import load_tables
+from pmeds_ros.physics.simulation.monolithic import simulate
 
 EXTERNAL = Path(__file__).parent / "clients" / "external_skyhook.py"
 SHORT = ["run.duration=0.5", "run.settle_time=0.1"]

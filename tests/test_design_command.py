@@ -10,8 +10,8 @@ import sys
 from pathlib import Path
 
 from pmeds_ros.physics.constants import STANDARD_GRAVITY
-from pmeds_ros.physics.electromagnetics import Electromagnetics
-from pmeds_ros.physics.levitation import track_forces
+from pmeds_ros.physics.electromagnetics.levitation import track_forces
+from pmeds_ros.physics.electromagnetics.model import Electromagnetics
 from tests.conftest import replace_array
 
 

@@ -7,18 +7,18 @@ import dataclasses
 import numpy as np
 import pytest
 
-from pmeds_ros.physics.conductor import MATERIALS, Plate, thin_plate_characteristic_speed
 from pmeds_ros.physics.constants import MU0
-from pmeds_ros.physics.end_damping import (
+from pmeds_ros.physics.electromagnetics.conductor import MATERIALS, Plate, thin_plate_characteristic_speed
+from pmeds_ros.physics.electromagnetics.end_damping import (
     DampingPlates,
     damping_coefficient,
     end_damping_force,
     end_damping_map,
     end_nodes,
 )
-from pmeds_ros.physics.halbach import HalbachArray
-from pmeds_ros.physics.plate_forces import image_force, plate_force_map, plate_forces
-from pmeds_ros.physics.spectral import SpectralGrid
+from pmeds_ros.physics.electromagnetics.halbach import HalbachArray
+from pmeds_ros.physics.electromagnetics.plate_forces import image_force, plate_force_map, plate_forces
+from pmeds_ros.physics.electromagnetics.spectral import SpectralGrid
 from tests.conftest import replace_array
 
 TABLE2 = DampingPlates(thickness=0.010, gap=0.005, material="aluminium")

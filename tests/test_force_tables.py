@@ -8,10 +8,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pmeds_ros.physics.electromagnetics import Electromagnetics, TableGrid
-from pmeds_ros.physics.end_damping import damping_coefficient, end_damping_force
-from pmeds_ros.physics.force_tables import ForceTables, OutOfTableError, load_tables, table_key
-from pmeds_ros.physics.levitation import track_force_map, track_forces
+from pmeds_ros.physics.electromagnetics.end_damping import damping_coefficient, end_damping_force
+from pmeds_ros.physics.electromagnetics.force_tables import ForceTables, OutOfTableError, load_tables, table_key
+from pmeds_ros.physics.electromagnetics.levitation import track_force_map, track_forces
+from pmeds_ros.physics.electromagnetics.model import Electromagnetics, TableGrid
 
 
 @pytest.fixture(scope="module")

@@ -21,9 +21,9 @@ from pmeds_ros.bagio import read_messages, state_history
 from pmeds_ros.config import CONFIG_DIR, DEFAULT_SCENARIO, load_scenario
 from pmeds_ros.nodes.common import TrackBuffer
 from pmeds_ros.orchestrator import domain_lock
-from pmeds_ros.physics.force_tables import load_tables
-from pmeds_ros.physics.magnet_forces import ForceSample
-from pmeds_ros.physics.simulation import advance_block, block_rows, simulate, stepper
+from pmeds_ros.physics.electromagnetics.force_tables import load_tables
+from pmeds_ros.physics.electromagnetics.magnet_forces import ForceSample
+from pmeds_ros.physics.simulation.monolithic import advance_block, block_rows, simulate, stepper
 
 DURATION = 0.6  # s of simulated time per test run (600 steps)
 OVERRIDES = [f"run.duration={DURATION}", "run.settle_time=0.1"]

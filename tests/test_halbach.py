@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from pmeds_ros.physics.constants import MU0
-from pmeds_ros.physics.halbach import HalbachArray, end_face_spectrum, track_face_spectrum
-from pmeds_ros.physics.levitation import image_lift
+from pmeds_ros.physics.electromagnetics.halbach import HalbachArray, end_face_spectrum, track_face_spectrum
+from pmeds_ros.physics.electromagnetics.levitation import image_lift
 from tests.conftest import replace_array
 
 

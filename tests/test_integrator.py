@@ -4,20 +4,18 @@ the scheme's order, and a magnet unit's free decay at its damping ratio."""
 from __future__ import annotations
 
 import dataclasses
-from typing import Any
 
 import numpy as np
 import pytest
 
 from pmeds_ros.config import load_scenario
-from pmeds_ros.physics.force_tables import ForceTables, load_tables
-from pmeds_ros.physics.integrator import discretise, integrate_block
-from pmeds_ros.physics.linear_model import LinearModel, linearise, modes, remainder_force
+from pmeds_ros.physics.arrays import FloatArray
+from pmeds_ros.physics.electromagnetics.force_tables import ForceTables, load_tables
 from pmeds_ros.physics.scenario import Scenario
-from pmeds_ros.physics.simulation import advance_block, build_vehicle, forces_at, stepper
-from pmeds_ros.physics.track_irregularity import UnitExcitation
-
-FloatArray = np.ndarray[Any, np.dtype[np.floating[Any]]]
+from pmeds_ros.physics.simulation.integrator import discretise, integrate_block
+from pmeds_ros.physics.simulation.monolithic import advance_block, build_vehicle, forces_at, stepper
+from pmeds_ros.physics.track.irregularity import UnitExcitation
+from pmeds_ros.physics.vehicles.linear_model import LinearModel, linearise, modes, remainder_force
 
 
 def oscillator(m: float, c: float, k: float) -> LinearModel:
@@ -150,7 +148,7 @@ def test_remainder_is_zero_at_trim(unit_setup: tuple[Scenario, ForceTables]) -> 
 
 
 def test_touchdown_between_coupling_steps_is_caught_at_its_step() -> None:
-    from pmeds_ros.physics.magnet_forces import TouchdownError, check_gaps
+    from pmeds_ros.physics.electromagnetics.magnet_forces import TouchdownError, check_gaps
 
     gaps = np.full((10, 4), 0.01)
     check_gaps(gaps, 100)  # all clear
@@ -163,7 +161,7 @@ def test_a_touchdown_inside_a_block_is_caught(unit_setup: tuple[Scenario, ForceT
     """A magnet pushed down at 8 m/s from trim closes its gap within a few steps: the run
     is stopped there, not integrated through the track (simulate and the dynamics node
     call check_gaps on every block)."""
-    from pmeds_ros.physics.magnet_forces import TouchdownError
+    from pmeds_ros.physics.electromagnetics.magnet_forces import TouchdownError
 
     scenario, tables = unit_setup
     run = dataclasses.replace(scenario.run, coupling_steps=10, duration=0.1, settle_time=0.0)
@@ -173,8 +171,8 @@ def test_a_touchdown_inside_a_block_is_caught(unit_setup: tuple[Scenario, ForceT
     x[n + 1] = -8.0  # magnet velocity, m/s, downwards
     u = np.zeros((11, 3))
     states, _, _ = advance_block(s, x, u, forces_at(s, tables, run.speed, x, still_track(10, 1), 0))
-    from pmeds_ros.physics.magnet_forces import check_gaps
-    from pmeds_ros.physics.simulation import block_gaps
+    from pmeds_ros.physics.electromagnetics.magnet_forces import check_gaps
+    from pmeds_ros.physics.simulation.monolithic import block_gaps
 
     gaps = block_gaps(s.vehicle, states, np.zeros((states.shape[0], 1)))
     assert gaps[0, 0] > 0 and np.min(gaps) <= 0  # closes inside the block, after the coupling step

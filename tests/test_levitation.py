@@ -7,16 +7,16 @@ import itertools
 import numpy as np
 import pytest
 
-from pmeds_ros.physics.conductor import Plate, thin_plate_characteristic_speed
-from pmeds_ros.physics.halbach import HalbachArray
-from pmeds_ros.physics.levitation import (
+from pmeds_ros.physics.electromagnetics.conductor import Plate, thin_plate_characteristic_speed
+from pmeds_ros.physics.electromagnetics.halbach import HalbachArray
+from pmeds_ros.physics.electromagnetics.levitation import (
     image_lift,
     lift_drag_per_width,
     track_force_map,
     track_forces,
     track_forces_2d,
 )
-from pmeds_ros.physics.spectral import SpectralGrid
+from pmeds_ros.physics.electromagnetics.spectral import SpectralGrid
 from tests.conftest import replace_array
 
 DESIGN_SPEED = 70 / 3.6

@@ -10,14 +10,14 @@ import numpy.typing as npt
 import pytest
 from scipy.integrate import quad
 
-from pmeds_ros.physics.frequency_weighting import (
+from pmeds_ros.physics.ride.metrics import sperling_index, sperling_window, weighted_rms_acceleration
+from pmeds_ros.physics.ride.weighting import (
     WeightingName,
     weighted_acceleration,
     weighted_rms,
     weighting_gain,
     weighting_response,
 )
-from pmeds_ros.physics.ride_metrics import sperling_index, sperling_window, weighted_rms_acceleration
 
 Direction = Literal["vertical", "lateral"]
 NAMES: tuple[WeightingName, ...] = ("Wk", "Wd", "Wb")

@@ -10,11 +10,12 @@ from scipy.signal import welch
 
 from pmeds_ros.config import load_scenario
 from pmeds_ros.physics.constants import STANDARD_GRAVITY
-from pmeds_ros.physics.force_tables import ForceTables, load_tables
-from pmeds_ros.physics.ride_metrics import sperling_index, sperling_weighting
+from pmeds_ros.physics.electromagnetics.force_tables import ForceTables, load_tables
+from pmeds_ros.physics.ride.metrics import sperling_index, sperling_weighting
 from pmeds_ros.physics.scenario import Scenario
-from pmeds_ros.physics.simulation import build_vehicle, simulate
-from pmeds_ros.physics.track_irregularity import PSDS, TrackSpec, random_profile, unit_excitation
+from pmeds_ros.physics.simulation.monolithic import build_vehicle, simulate
+from pmeds_ros.physics.track.irregularity import TrackSpec, random_profile, unit_excitation
+from pmeds_ros.physics.track.spectra import PSDS
 
 
 @pytest.fixture(scope="module")

@@ -30,5 +30,5 @@ def test_mypy() -> None:
 
 def test_physics_imports_no_ros() -> None:
     pattern = re.compile(r"^\s*(import|from)\s+(rclpy|rosbags|pmeds_msgs|std_msgs|rosgraph_msgs)\b", re.MULTILINE)
-    offenders = [p.name for p in (ROOT / "pmeds_ros" / "physics").glob("*.py") if pattern.search(p.read_text())]
+    offenders = [p.name for p in (ROOT / "pmeds_ros" / "physics").rglob("*.py") if pattern.search(p.read_text())]
     assert offenders == []

@@ -6,21 +6,15 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, get_args
+from typing import Any
 
 import numpy as np
 import pytest
 from pydantic import TypeAdapter, ValidationError
 from scipy.signal import welch
 
-from pmeds_ros.physics.track_irregularity import (
-    PSDS,
-    PsdName,
-    TrackSpec,
-    load_profile_csv,
-    random_profile,
-    unit_excitation,
-)
+from pmeds_ros.physics.track.irregularity import TrackSpec, load_profile_csv, random_profile, unit_excitation
+from pmeds_ros.physics.track.spectra import PSDS
 
 TWO_PI = 2.0 * np.pi
 BASE = 1.5  # m, 2 b: rail elevation difference -> cross-level angle (module convention)
@@ -84,8 +78,7 @@ def chinese_reference_mm2(direction: str, f: float) -> float:
 # ---- registry and configuration ------------------------------------------------------
 
 
-def test_registry_matches_the_literal() -> None:
-    assert set(get_args(PsdName)) == set(PSDS) | {"none"}
+def test_registry_holds_every_family() -> None:
     for old in ("german_low_vertical", "german_high_vertical", "german_low_lateral", "german_high_lateral"):
         assert old in PSDS
     assert len(PSDS) == 2 * 3 + 6 * 3 + 3

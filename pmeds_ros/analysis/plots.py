@@ -14,7 +14,7 @@ import numpy as np
 from scipy.signal import welch
 
 from pmeds_ros.analysis.run_data import RunData
-from pmeds_ros.physics.ride_metrics import SPERLING_BAND, sperling_weighting
+from pmeds_ros.physics.ride.metrics import SPERLING_BAND, sperling_weighting
 
 PREFERRED_POINTS = ("body_front", "body_centre", "body_rear", "bogie1", "bogie4", "bogie8", "b1_fl", "body", "magnet")
 

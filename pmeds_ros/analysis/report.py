@@ -12,9 +12,9 @@ import numpy as np
 from pmeds_ros.analysis.sweep import SweepSpec
 from pmeds_ros.analysis.sweep_figures import BODY, main_load, series
 from pmeds_ros.analysis.tables import markdown_table
-from pmeds_ros.physics.car import CarSpec
-from pmeds_ros.physics.ride_metrics import PEAK_LIMIT, RMS_LIMIT, grade
+from pmeds_ros.physics.ride.metrics import PEAK_LIMIT, RMS_LIMIT, grade
 from pmeds_ros.physics.scenario import Scenario
+from pmeds_ros.physics.vehicles.car import CarSpec
 
 Rows = Sequence[dict[str, Any]]
 

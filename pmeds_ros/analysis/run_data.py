@@ -13,13 +13,12 @@ import yaml
 
 from pmeds_ros.bagio import StateHistory, final_metrics, read_messages, state_history
 from pmeds_ros.config import validate
-from pmeds_ros.physics.force_tables import ForceTables, load_tables
-from pmeds_ros.physics.ride_metrics import PointMetrics, vehicle_metrics
+from pmeds_ros.physics.arrays import FloatArray
+from pmeds_ros.physics.electromagnetics.force_tables import ForceTables, load_tables
+from pmeds_ros.physics.ride.metrics import PointMetrics, vehicle_metrics
 from pmeds_ros.physics.scenario import Scenario
-from pmeds_ros.physics.simulation import build_vehicle
-from pmeds_ros.physics.vehicle import Vehicle
-
-FloatArray = np.ndarray[Any, np.dtype[np.floating[Any]]]
+from pmeds_ros.physics.simulation.monolithic import build_vehicle
+from pmeds_ros.physics.vehicles.vehicle import Vehicle
 
 
 @dataclass(frozen=True)

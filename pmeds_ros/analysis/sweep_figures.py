@@ -12,7 +12,7 @@ matplotlib.use("Agg")  # files only; no display needed
 import matplotlib.pyplot as plt
 import numpy as np
 
-from pmeds_ros.physics.ride_metrics import GRADES, PEAK_LIMIT, RMS_LIMIT
+from pmeds_ros.physics.ride.metrics import GRADES, PEAK_LIMIT, RMS_LIMIT
 
 Rows = Sequence[dict[str, Any]]
 BODY = "body_centre"  # the car body's point in the figures; body_rear is drawn dashed in Fig 21

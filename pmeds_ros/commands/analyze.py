@@ -11,7 +11,7 @@ from pathlib import Path
 from pmeds_ros.analysis.plots import plot_gaps_forces, plot_histories, plot_psds
 from pmeds_ros.analysis.run_data import compare, load_run, offline_metrics
 from pmeds_ros.analysis.tables import Row, write_tables
-from pmeds_ros.physics.ride_metrics import PointMetrics, grade
+from pmeds_ros.physics.ride.metrics import PointMetrics, grade
 
 TOLERANCE = 1e-9  # relative: offline and live metrics come from the same code and data
 

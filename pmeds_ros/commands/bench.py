@@ -26,10 +26,10 @@ from pmeds_ros.config import (
 from pmeds_ros.nodes.common import default_track_blocks
 from pmeds_ros.orchestrator import BACKGROUND, RunOptions, domain_lock, lower_priority, node_environment
 from pmeds_ros.orchestrator import run as run_graph
-from pmeds_ros.physics.end_damping import end_damping_force
-from pmeds_ros.physics.force_tables import load_tables
-from pmeds_ros.physics.levitation import track_forces
-from pmeds_ros.physics.simulation import prepare, simulate
+from pmeds_ros.physics.electromagnetics.end_damping import end_damping_force
+from pmeds_ros.physics.electromagnetics.force_tables import load_tables
+from pmeds_ros.physics.electromagnetics.levitation import track_forces
+from pmeds_ros.physics.simulation.monolithic import prepare, simulate
 
 HELP = "benchmark the force tables, the node graph or the full car and print the figures"
 DESCRIPTION = (

@@ -10,9 +10,9 @@ from pathlib import Path
 import numpy as np
 
 from pmeds_ros.config import DEFAULT_SCENARIO, load_scenario
-from pmeds_ros.physics.force_tables import load_tables
-from pmeds_ros.physics.linear_model import linearise, modes
-from pmeds_ros.physics.simulation import build_vehicle
+from pmeds_ros.physics.electromagnetics.force_tables import load_tables
+from pmeds_ros.physics.simulation.monolithic import build_vehicle
+from pmeds_ros.physics.vehicles.linear_model import linearise, modes
 
 HELP = "trim and linearise a scenario's vehicle; print natural frequencies, damping ratios and mode shapes"
 DESCRIPTION = (

@@ -15,15 +15,15 @@ from typing import Any, TypeVar
 import numpy as np
 from scipy.optimize import minimize_scalar
 
-from pmeds_ros.physics.conductor import COPPER, MATERIALS, Plate
+from pmeds_ros.physics.arrays import FloatArray
 from pmeds_ros.physics.constants import STANDARD_GRAVITY
-from pmeds_ros.physics.electromagnetics import Electromagnetics
-from pmeds_ros.physics.end_damping import DampingPlates, damping_coefficient, end_nodes
-from pmeds_ros.physics.halbach import HalbachArray
-from pmeds_ros.physics.levitation import track_forces
-from pmeds_ros.physics.plate_forces import SpectralNodes, plate_force_map, plate_forces
+from pmeds_ros.physics.electromagnetics.conductor import COPPER, MATERIALS, Plate
+from pmeds_ros.physics.electromagnetics.end_damping import DampingPlates, damping_coefficient, end_nodes
+from pmeds_ros.physics.electromagnetics.halbach import HalbachArray
+from pmeds_ros.physics.electromagnetics.levitation import track_forces
+from pmeds_ros.physics.electromagnetics.model import Electromagnetics
+from pmeds_ros.physics.electromagnetics.plate_forces import SpectralNodes, plate_force_map, plate_forces
 
-FloatArray = np.ndarray[Any, np.dtype[np.floating[Any]]]
 T = TypeVar("T")
 
 TABLE2_PLATES = DampingPlates(thickness=0.010, gap=0.005, material="aluminium")  # seed Table 2

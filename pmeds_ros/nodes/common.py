@@ -19,12 +19,11 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rclpy.timer import Timer
 
 from pmeds_ros.config import validate
-from pmeds_ros.physics.force_tables import ForceTables, load_tables
+from pmeds_ros.physics.arrays import FloatArray
+from pmeds_ros.physics.electromagnetics.force_tables import ForceTables, load_tables
 from pmeds_ros.physics.scenario import Scenario
-from pmeds_ros.physics.simulation import build_vehicle
-from pmeds_ros.physics.vehicle import Vehicle
-
-FloatArray = np.ndarray[Any, np.dtype[np.floating[Any]]]
+from pmeds_ros.physics.simulation.monolithic import build_vehicle
+from pmeds_ros.physics.vehicles.vehicle import Vehicle
 
 CLOCK = "/clock"
 UNIT_KINEMATICS = "/pmeds/unit_kinematics"

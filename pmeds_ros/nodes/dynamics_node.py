@@ -55,12 +55,11 @@ from pmeds_ros.nodes.common import (
     steady_timer,
     values,
 )
+from pmeds_ros.physics.arrays import FloatArray
 from pmeds_ros.physics.control import CommandRejectedError, check_command
-from pmeds_ros.physics.magnet_forces import ForceSample, TouchdownError, check_gaps
-from pmeds_ros.physics.simulation import advance_block, block_gaps, block_rows, stepper
-from pmeds_ros.physics.vehicle import unit_kinematics
-
-FloatArray = np.ndarray[Any, np.dtype[np.floating[Any]]]
+from pmeds_ros.physics.electromagnetics.magnet_forces import ForceSample, TouchdownError, check_gaps
+from pmeds_ros.physics.simulation.monolithic import advance_block, block_gaps, block_rows, stepper
+from pmeds_ros.physics.vehicles.vehicle import unit_kinematics
 
 
 class DynamicsNode(Node):

@@ -27,7 +27,7 @@ from pmeds_ros.nodes.common import (
     run_node,
     values,
 )
-from pmeds_ros.physics.magnet_forces import TouchdownError, unit_forces
+from pmeds_ros.physics.electromagnetics.magnet_forces import TouchdownError, unit_forces
 
 
 class ForceNode(Node):

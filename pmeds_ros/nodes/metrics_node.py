@@ -28,7 +28,7 @@ from pmeds_ros.nodes.common import (
     run_node,
     values,
 )
-from pmeds_ros.physics.ride_metrics import METRIC_FIELDS, vehicle_metrics
+from pmeds_ros.physics.ride.metrics import METRIC_FIELDS, vehicle_metrics
 
 
 class MetricsNode(Node):

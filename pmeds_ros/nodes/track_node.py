@@ -32,7 +32,7 @@ from pmeds_ros.nodes.common import (
     stamp,
     step_of,
 )
-from pmeds_ros.physics.simulation import block_rows, excitation
+from pmeds_ros.physics.simulation.monolithic import block_rows, excitation
 
 
 class TrackNode(Node):

@@ -1,12 +1,16 @@
-"""Physics core: plain numpy/scipy, SI units, no ROS imports.
+"""Physics core: plain numpy/scipy, SI units, no ROS imports. It runs a whole simulation
+in one process (`simulation.monolithic`); the node graph calls the same functions.
 
-Modules:
-    constants       physical constants
-    conductor       plate materials, conductivity versus temperature, skin depth,
-                    the moving-plate reflection coefficient
-    spectral        quadrature grids for the Fourier integrals
-    halbach         the Halbach magnet array and the spectra of its field
-    levitation      lift, drag and lateral force over the track plate (2D and 3D)
-    end_damping     the end-field damping force between array end faces and side plates
-    force_tables    tabulated forces with local derivatives, cached on disk
+Subpackages, in the order a run uses them:
+    electromagnetics  the magnet unit: Halbach source, conducting plates, spectral
+                      plate forces, levitation/drag/guidance, end-field damping,
+                      force tables with exact derivatives, per-unit forces of a step
+    track             irregularity spectra (a registry) and the excitation of each unit
+    vehicles          vehicle models (a registry): single unit, full car; trim and
+                      the linearisation at trim
+    simulation        the exact block integrator and the monolithic reference run
+    ride              ride metrics (Sperling, RMS, peak) and ISO 2631 / EN 12299 weightings
+
+Modules: arrays (array types), constants, control (actuator commands and their checks),
+scenario (the typed scenario of a run).
 """

@@ -7,11 +7,9 @@ the undamped design, whose units are fixed to their bogies, has no such actuator
 
 from __future__ import annotations
 
-from typing import Any
-
 import numpy as np
 
-FloatArray = np.ndarray[Any, np.dtype[np.floating[Any]]]
+from pmeds_ros.physics.arrays import FloatArray
 
 
 def skyhook(vertical_velocity: FloatArray, gain: float) -> FloatArray:

@@ -6,12 +6,11 @@ from dataclasses import dataclass
 from typing import Annotated, Any, ClassVar, Literal
 
 from annotated_types import Ge, Gt
-from pydantic import Field
+from pydantic import PlainValidator
 
-from pmeds_ros.physics.car import CarSpec
-from pmeds_ros.physics.electromagnetics import Electromagnetics
-from pmeds_ros.physics.single_unit import SingleUnitSpec
-from pmeds_ros.physics.track_irregularity import TrackSpec
+from pmeds_ros.physics.electromagnetics.model import Electromagnetics
+from pmeds_ros.physics.track.irregularity import TrackSpec
+from pmeds_ros.physics.vehicles.registry import VehicleSpec, vehicle_spec
 
 
 @dataclass(frozen=True)
@@ -64,7 +63,7 @@ class Scenario:
     __pydantic_config__: ClassVar[dict[str, Any]] = {"extra": "forbid"}
 
     run: RunSpec
-    vehicle: Annotated[SingleUnitSpec | CarSpec, Field(discriminator="model")]
+    vehicle: Annotated[VehicleSpec, PlainValidator(vehicle_spec)]  # a registered model (vehicles/registry.py)
     track: TrackSpec
     electromagnetics: Electromagnetics
 

@@ -18,10 +18,8 @@ from typing import Annotated, Any, ClassVar
 import numpy as np
 from annotated_types import Ge, Gt
 
-from pmeds_ros.physics.spectral import sinc
-
-FloatArray = np.ndarray[Any, np.dtype[np.floating[Any]]]
-ComplexArray = np.ndarray[Any, np.dtype[np.complex128]]
+from pmeds_ros.physics.arrays import ComplexArray, FloatArray
+from pmeds_ros.physics.electromagnetics.spectral import sinc
 
 
 @dataclass(frozen=True)

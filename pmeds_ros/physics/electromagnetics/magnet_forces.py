@@ -4,13 +4,11 @@ track excitation; the force node is a thin wrapper of `unit_forces`."""
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 
-from pmeds_ros.physics.force_tables import ForceTables
-
-FloatArray = np.ndarray[Any, np.dtype[np.floating[Any]]]
+from pmeds_ros.physics.arrays import FloatArray
+from pmeds_ros.physics.electromagnetics.force_tables import ForceTables
 
 
 @dataclass(frozen=True)

@@ -17,14 +17,12 @@ product with Phi; the track's part of a block is one matrix product.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 from scipy.linalg import expm
 
-from pmeds_ros.physics.linear_model import LinearModel
-
-FloatArray = np.ndarray[Any, np.dtype[np.floating[Any]]]
+from pmeds_ros.physics.arrays import FloatArray
+from pmeds_ros.physics.vehicles.linear_model import LinearModel
 
 
 @dataclass(frozen=True)

@@ -7,11 +7,11 @@ from typing import Annotated, Any, ClassVar, Literal
 
 from annotated_types import Ge, Gt
 
-from pmeds_ros.physics.conductor import MATERIALS, Plate
 from pmeds_ros.physics.constants import REFERENCE_TEMPERATURE
-from pmeds_ros.physics.end_damping import DampingPlates
-from pmeds_ros.physics.halbach import HalbachArray
-from pmeds_ros.physics.spectral import SpectralGrid
+from pmeds_ros.physics.electromagnetics.conductor import MATERIALS, Plate
+from pmeds_ros.physics.electromagnetics.end_damping import DampingPlates
+from pmeds_ros.physics.electromagnetics.halbach import HalbachArray
+from pmeds_ros.physics.electromagnetics.spectral import SpectralGrid
 
 
 @dataclass(frozen=True)

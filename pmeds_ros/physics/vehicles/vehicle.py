@@ -15,12 +15,10 @@ from __future__ import annotations
 
 import functools
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 
-FloatArray = np.ndarray[Any, np.dtype[np.floating[Any]]]
-IntArray = np.ndarray[Any, np.dtype[np.integer[Any]]]
+from pmeds_ros.physics.arrays import FloatArray, IntArray
 
 
 @dataclass(frozen=True)

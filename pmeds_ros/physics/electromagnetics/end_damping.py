@@ -20,13 +20,12 @@ from typing import Annotated, Any, ClassVar, Literal
 import numpy as np
 from annotated_types import Ge, Gt
 
-from pmeds_ros.physics.conductor import MATERIALS, Plate
+from pmeds_ros.physics.arrays import FloatArray
 from pmeds_ros.physics.constants import REFERENCE_TEMPERATURE
-from pmeds_ros.physics.halbach import HalbachArray, end_face_spectrum
-from pmeds_ros.physics.plate_forces import SpectralNodes, plate_force_map, plate_forces
-from pmeds_ros.physics.spectral import SpectralGrid, full_line_nodes, half_line_nodes
-
-FloatArray = np.ndarray[Any, np.dtype[np.floating[Any]]]
+from pmeds_ros.physics.electromagnetics.conductor import MATERIALS, Plate
+from pmeds_ros.physics.electromagnetics.halbach import HalbachArray, end_face_spectrum
+from pmeds_ros.physics.electromagnetics.plate_forces import SpectralNodes, plate_force_map, plate_forces
+from pmeds_ros.physics.electromagnetics.spectral import SpectralGrid, full_line_nodes, half_line_nodes
 
 DEFAULT_GRID = SpectralGrid()
 

@@ -2,14 +2,11 @@
 
 from __future__ import annotations
 
-from typing import Any
-
 import numpy as np
 from scipy.optimize import brentq
 
-from pmeds_ros.physics.force_tables import ForceTables
-
-FloatArray = np.ndarray[Any, np.dtype[np.floating[Any]]]
+from pmeds_ros.physics.arrays import FloatArray
+from pmeds_ros.physics.electromagnetics.force_tables import ForceTables
 
 
 class TrimError(ValueError):

@@ -17,10 +17,8 @@ from typing import Annotated, Any, ClassVar
 import numpy as np
 from annotated_types import Ge, Gt
 
+from pmeds_ros.physics.arrays import ComplexArray, FloatArray
 from pmeds_ros.physics.constants import MU0, REFERENCE_TEMPERATURE
-
-FloatArray = np.ndarray[Any, np.dtype[np.floating[Any]]]
-ComplexArray = np.ndarray[Any, np.dtype[np.complex128]]
 
 
 @dataclass(frozen=True)

@@ -19,10 +19,11 @@ from typing import Annotated, Any, ClassVar, Literal
 import numpy as np
 from annotated_types import Ge, Gt
 
+from pmeds_ros.physics.arrays import FloatArray
 from pmeds_ros.physics.constants import STANDARD_GRAVITY
-from pmeds_ros.physics.force_tables import ForceTables
-from pmeds_ros.physics.trim import static_unit_loads, trim_height
-from pmeds_ros.physics.vehicle import FloatArray, GuidanceWheels, MeasuringPoint, Vehicle
+from pmeds_ros.physics.electromagnetics.force_tables import ForceTables
+from pmeds_ros.physics.vehicles.trim import static_unit_loads, trim_height
+from pmeds_ros.physics.vehicles.vehicle import GuidanceWheels, MeasuringPoint, Vehicle
 
 RIGID_DOFS = ("heave", "sway", "roll", "pitch", "yaw")
 UNIT_SLOTS = (("f", 0), ("m", 1), ("r", 2))  # front, middle, rear on a bogie

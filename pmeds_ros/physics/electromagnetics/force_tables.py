@@ -17,15 +17,13 @@ import os
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
-from pmeds_ros.physics.electromagnetics import Electromagnetics
-from pmeds_ros.physics.end_damping import end_damping_map
-from pmeds_ros.physics.levitation import track_force_map
-
-FloatArray = np.ndarray[Any, np.dtype[np.floating[Any]]]
+from pmeds_ros.physics.arrays import FloatArray
+from pmeds_ros.physics.electromagnetics.end_damping import end_damping_map
+from pmeds_ros.physics.electromagnetics.levitation import track_force_map
+from pmeds_ros.physics.electromagnetics.model import Electromagnetics
 
 MODEL_VERSION = 2  # bump when the physics changes what a table holds
 _HERMITE = np.array([[1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [-3.0, 3.0, -2.0, -1.0], [2.0, -2.0, 1.0, 1.0]])

@@ -17,14 +17,12 @@ The source's speed u along +p makes the plate move at V = -u in the source's fra
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 
-from pmeds_ros.physics.conductor import Plate, reflection_coefficient, reflection_coefficient_slope
+from pmeds_ros.physics.arrays import FloatArray
 from pmeds_ros.physics.constants import MU0
-
-FloatArray = np.ndarray[Any, np.dtype[np.floating[Any]]]
+from pmeds_ros.physics.electromagnetics.conductor import Plate, reflection_coefficient, reflection_coefficient_slope
 
 _CHUNK = 40_000  # spectral nodes per block of work; bounds memory in the maps
 

@@ -14,14 +14,13 @@ Frequency-weighted r.m.s. acceleration (ISO 2631-1 / EN 12299): see `frequency_w
 from __future__ import annotations
 
 from dataclasses import dataclass, fields
-from typing import Any, Literal
+from typing import Literal
 
 import numpy as np
 
-from pmeds_ros.physics.frequency_weighting import WeightingName, weighted_rms
-from pmeds_ros.physics.vehicle import MeasuringPoint
-
-FloatArray = np.ndarray[Any, np.dtype[np.floating[Any]]]
+from pmeds_ros.physics.arrays import FloatArray
+from pmeds_ros.physics.ride.weighting import WeightingName, weighted_rms
+from pmeds_ros.physics.vehicles.vehicle import MeasuringPoint
 
 SPERLING_BAND = (0.5, 40.0)  # Hz
 WINDOW = 5.0  # s

@@ -10,30 +10,26 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 
-from pmeds_ros.physics.car import CarSpec, build_car
-from pmeds_ros.physics.force_tables import ForceTables
-from pmeds_ros.physics.integrator import Discretisation, accelerations, discretise, integrate_block
-from pmeds_ros.physics.linear_model import LinearModel, linearise, remainder_force, track_inputs
-from pmeds_ros.physics.magnet_forces import ForceSample, check_gaps, unit_forces
-from pmeds_ros.physics.ride_metrics import PointMetrics, vehicle_metrics
+from pmeds_ros.physics.arrays import FloatArray
+from pmeds_ros.physics.electromagnetics.force_tables import ForceTables
+from pmeds_ros.physics.electromagnetics.magnet_forces import ForceSample, check_gaps, unit_forces
+from pmeds_ros.physics.ride.metrics import PointMetrics, vehicle_metrics
 from pmeds_ros.physics.scenario import Scenario
-from pmeds_ros.physics.single_unit import build_single_unit
-from pmeds_ros.physics.track_irregularity import UnitExcitation, unit_excitation
-from pmeds_ros.physics.vehicle import Vehicle, unit_kinematics
+from pmeds_ros.physics.simulation.integrator import Discretisation, accelerations, discretise, integrate_block
+from pmeds_ros.physics.track.irregularity import UnitExcitation, unit_excitation
+from pmeds_ros.physics.vehicles.linear_model import LinearModel, linearise, remainder_force, track_inputs
+from pmeds_ros.physics.vehicles.registry import build_vehicle as registered_vehicle
+from pmeds_ros.physics.vehicles.vehicle import Vehicle, unit_kinematics
 
-FloatArray = np.ndarray[Any, np.dtype[np.floating[Any]]]
 Command = Callable[[int, FloatArray, FloatArray], FloatArray]
 
 
 def build_vehicle(scenario: Scenario, tables: ForceTables) -> Vehicle:
     """The scenario's vehicle, trimmed at its speed."""
-    if isinstance(scenario.vehicle, CarSpec):
-        return build_car(scenario.vehicle, tables, scenario.run.speed)
-    return build_single_unit(scenario.vehicle, tables, scenario.run.speed)
+    return registered_vehicle(scenario.vehicle, tables, scenario.run.speed)
 
 
 def excitation(scenario: Scenario, vehicle: Vehicle) -> UnitExcitation:

@@ -20,16 +20,14 @@ eddy-current force from a lateral velocity, tabulated as a damping coefficient.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 
-from pmeds_ros.physics.conductor import Plate
-from pmeds_ros.physics.halbach import HalbachArray, track_face_spectrum
-from pmeds_ros.physics.plate_forces import SpectralNodes, image_force, plate_force_map, plate_forces
-from pmeds_ros.physics.spectral import SpectralGrid, half_line_nodes
-
-FloatArray = np.ndarray[Any, np.dtype[np.floating[Any]]]
+from pmeds_ros.physics.arrays import FloatArray
+from pmeds_ros.physics.electromagnetics.conductor import Plate
+from pmeds_ros.physics.electromagnetics.halbach import HalbachArray, track_face_spectrum
+from pmeds_ros.physics.electromagnetics.plate_forces import SpectralNodes, image_force, plate_force_map, plate_forces
+from pmeds_ros.physics.electromagnetics.spectral import SpectralGrid, half_line_nodes
 
 DEFAULT_GRID = SpectralGrid()
 

@@ -11,9 +11,9 @@ import numpy as np
 from annotated_types import Gt
 
 from pmeds_ros.physics.constants import STANDARD_GRAVITY
-from pmeds_ros.physics.force_tables import ForceTables
-from pmeds_ros.physics.trim import trim_height
-from pmeds_ros.physics.vehicle import MeasuringPoint, Vehicle
+from pmeds_ros.physics.electromagnetics.force_tables import ForceTables
+from pmeds_ros.physics.vehicles.trim import trim_height
+from pmeds_ros.physics.vehicles.vehicle import MeasuringPoint, Vehicle
 
 
 @dataclass(frozen=True)

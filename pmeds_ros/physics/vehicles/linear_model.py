@@ -12,17 +12,15 @@ step: u = (z_track, y_track, ydot_track), each (n_units,), so m = 3 n_units.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 from scipy.linalg import eigh
 
-from pmeds_ros.physics.force_tables import ForceTables
-from pmeds_ros.physics.magnet_forces import ForceSample
-from pmeds_ros.physics.track_irregularity import UnitExcitation
-from pmeds_ros.physics.vehicle import Vehicle
-
-FloatArray = np.ndarray[Any, np.dtype[np.floating[Any]]]
+from pmeds_ros.physics.arrays import FloatArray
+from pmeds_ros.physics.electromagnetics.force_tables import ForceTables
+from pmeds_ros.physics.electromagnetics.magnet_forces import ForceSample
+from pmeds_ros.physics.track.irregularity import UnitExcitation
+from pmeds_ros.physics.vehicles.vehicle import Vehicle
 
 
 @dataclass(frozen=True)

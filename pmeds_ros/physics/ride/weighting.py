@@ -22,13 +22,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any, Literal
+from typing import Literal
 
 import numpy as np
 import numpy.typing as npt
 
-FloatArray = np.ndarray[Any, np.dtype[np.floating[Any]]]
-ComplexArray = np.ndarray[Any, np.dtype[np.complexfloating[Any, Any]]]
+from pmeds_ros.physics.arrays import ComplexArray, FloatArray
+
 WeightingName = Literal["Wk", "Wd", "Wb"]
 
 

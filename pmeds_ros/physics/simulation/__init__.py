@@ -1,0 +1,3 @@
+"""Time integration: the linear part exactly discretised with the nonlinear remainder held
+per block (integrator), and the whole run in one process (monolithic), the reference the
+node graph must equal."""
