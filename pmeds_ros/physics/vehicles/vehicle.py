@@ -65,12 +65,6 @@ class Vehicle:
     wheels: GuidanceWheels | None = None  # None: no guidance wheels
 
     @functools.cached_property
-    def mass_inverse(self) -> FloatArray:
-        """M^-1, computed once."""
-        result: FloatArray = np.linalg.inv(self.mass)
-        return result
-
-    @functools.cached_property
     def guidance(self) -> GuidanceWheels:
         return self.wheels if self.wheels is not None else no_wheels(self.n_dof)
 
