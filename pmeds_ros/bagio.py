@@ -3,7 +3,6 @@ of recorded topics, and reading a run's messages back."""
 
 from __future__ import annotations
 
-import importlib
 import struct
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
@@ -15,23 +14,11 @@ from rosbags.rosbag2 import Reader, ReaderError
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 from rosbags.typesys.store import Typestore
 
+from pmeds_ros.interface.topics import RIDE_METRICS, RUN_STATUS, VEHICLE_STATE
 from pmeds_ros.physics.arrays import FloatArray, IntArray
 from pmeds_ros.physics.ride.metrics import METRIC_FIELDS
 
 MSG_DIR = Path(__file__).resolve().parent.parent / "msg_defs" / "pmeds_msgs" / "msg"
-
-# topic -> (message type, latched?)
-RECORDED_TOPICS: dict[str, tuple[str, bool]] = {
-    "/clock": ("rosgraph_msgs/msg/Clock", False),
-    "/pmeds/unit_kinematics": ("pmeds_msgs/msg/UnitKinematics", False),
-    "/pmeds/track_excitation": ("pmeds_msgs/msg/TrackExcitation", False),
-    "/pmeds/magnet_forces": ("pmeds_msgs/msg/MagnetForces", False),
-    "/pmeds/vehicle_state": ("pmeds_msgs/msg/VehicleState", False),
-    "/pmeds/control_command": ("pmeds_msgs/msg/ControlCommand", False),
-    "/pmeds/ride_metrics": ("pmeds_msgs/msg/RideMetrics", True),
-    "/pmeds/run_config": ("pmeds_msgs/msg/RunConfig", True),
-    "/pmeds/run_status": ("pmeds_msgs/msg/RunStatus", False),
-}
 
 
 def typestore() -> Typestore:
@@ -42,12 +29,6 @@ def typestore() -> Typestore:
         types.update(get_types_from_msg(path.read_text(), f"pmeds_msgs/msg/{path.stem}"))
     store.register(types)
     return store
-
-
-def message_class(type_name: str) -> Any:
-    """The generated Python class of a ROS message type 'pkg/msg/Name'."""
-    package, _, name = type_name.split("/")
-    return getattr(importlib.import_module(f"{package}.msg"), name)
 
 
 def stamp_ns(data: bytes | memoryview) -> int:
@@ -69,7 +50,7 @@ def read_messages(bag: Path, topics: list[str] | None = None) -> Iterator[tuple[
 
 @dataclass(frozen=True)
 class StateHistory:
-    """/pmeds/vehicle_state blocks of a bag joined into one history per step."""
+    """vehicle_state blocks of a bag joined into one history per step."""
 
     steps: IntArray  # (rows,), step index of each row, 0 .. n_steps
     position: FloatArray  # (rows, n_dof), m or rad
@@ -82,7 +63,7 @@ def state_history(messages: Iterable[Any]) -> StateHistory:
     """Join VehicleState block messages (any order, no duplicates) into rows by step."""
     blocks = sorted(messages, key=lambda m: int(m.step))
     if not blocks:
-        raise ValueError("no /pmeds/vehicle_state messages")
+        raise ValueError(f"no {VEHICLE_STATE.path} messages")
     steps = np.concatenate([int(m.step) + np.arange(int(m.rows)) for m in blocks])
 
     def join(name: str) -> FloatArray:
@@ -92,9 +73,9 @@ def state_history(messages: Iterable[Any]) -> StateHistory:
 
 
 def final_metrics(bag: Path) -> dict[str, dict[str, float]]:
-    """The final /pmeds/ride_metrics of a bag: location -> metric -> value (SI)."""
+    """The final ride_metrics of a bag: location -> metric -> value (SI)."""
     out: dict[str, dict[str, float]] = {}
-    for _, _, msg in read_messages(bag, ["/pmeds/ride_metrics"]):
+    for _, _, msg in read_messages(bag, [RIDE_METRICS.path]):
         if msg.final:
             for i, location in enumerate(msg.location):
                 out[location] = {name: float(getattr(msg, name)[i]) for name in METRIC_FIELDS}
@@ -107,7 +88,7 @@ def bag_complete(bag: Path) -> bool:
     if not (bag / "metadata.yaml").is_file():
         return False
     try:
-        done = any(m.state == 2 for _, _, m in read_messages(bag, ["/pmeds/run_status"]))  # RunStatus.DONE
+        done = any(m.state == 2 for _, _, m in read_messages(bag, [RUN_STATUS.path]))  # RunStatus.DONE
         return done and bool(final_metrics(bag))
     except (OSError, ValueError, KeyError, ReaderError):  # an unreadable bag is not complete
         return False

@@ -25,28 +25,14 @@ from typing import IO, Any
 import yaml
 
 from pmeds_ros.bagio import final_metrics
+from pmeds_ros.interface import status
+from pmeds_ros.interface.exit_codes import ExitCode
+from pmeds_ros.interface.nodes import BY_NAME, NODES
+from pmeds_ros.interface.topics import BY_PATH, VEHICLE_STATE
 from pmeds_ros.physics.electromagnetics.force_tables import load_tables
 from pmeds_ros.physics.ride.metrics import METRIC_FIELDS, PEAK_LIMIT, RMS_LIMIT, grade
 from pmeds_ros.physics.scenario import Scenario
 
-NODES = ("recorder", "metrics", "track", "forces", "dynamics")
-MODULES = {
-    "recorder": "pmeds_ros.nodes.recorder_node",
-    "metrics": "pmeds_ros.nodes.metrics_node",
-    "track": "pmeds_ros.nodes.track_node",
-    "forces": "pmeds_ros.nodes.force_node",
-    "dynamics": "pmeds_ros.nodes.dynamics_node",
-    "controller": "pmeds_ros.nodes.skyhook_node",  # only with RunOptions.skyhook_gain
-}
-PUBLISHER_OF = {  # who publishes what the dynamics waits for
-    "/pmeds/magnet_forces": "forces",
-    "/pmeds/track_excitation": "track",
-    "/pmeds/control_command": "the controller",
-}
-# Nodes off the lockstep's critical path (listeners, and the track node, which publishes a
-# step ahead) run at a lower CPU priority, so that on a machine with few cores the
-# dynamics and force nodes are not preempted by them; they catch up while those wait.
-BACKGROUND = {"recorder": 10, "metrics": 10, "track": 5}
 DOMAIN_RANGE = range(1, 102)  # ROS 2 domain IDs that map to valid ports on Linux
 
 
@@ -84,8 +70,8 @@ class NodeProcess:
     process: subprocess.Popen[str]
     log: Path
     ready: threading.Event = field(default_factory=threading.Event)
-    progress: list[str] = field(default_factory=list)
-    waiting: str = ""  # the last PMEDS_WAITING line: what the dynamics waits for
+    progress: list[status.Progress] = field(default_factory=list)
+    waiting: status.Waiting | None = None  # what the dynamics reported waiting for last
 
 
 @dataclass
@@ -121,7 +107,7 @@ def run(scenario: Scenario, resolved: dict[str, Any], options: RunOptions) -> Ru
         if not options.quiet:
             print(
                 f"ROS_DOMAIN_ID={domain}, discovery {options.discovery_range}; watch with: "
-                f"pmeds-ros topic echo --domain-id {domain} /pmeds/vehicle_state",
+                f"pmeds-ros topic echo --domain-id {domain} {VEHICLE_STATE.path}",
                 flush=True,
             )
         run_dir = Path(tmp)
@@ -136,10 +122,9 @@ def run(scenario: Scenario, resolved: dict[str, Any], options: RunOptions) -> Ru
             "recorder": {"bag": str(bag.resolve())},
             "dynamics": {"autostart": "false", "rate": repr(float(options.rate)), "run_name": name},
         }
-        names = list(NODES)
         if options.skyhook_gain is not None:
-            names.insert(names.index("dynamics"), "controller")
             extra["controller"] = {"gain": repr(float(options.skyhook_gain))}
+        names = [n.name for n in NODES if not n.optional or n.name in extra]
         start = time.perf_counter()
         nodes = [_start(n, {**params, **extra.get(n, {})}, env, run_dir) for n in names]
         try:
@@ -173,7 +158,8 @@ def node_environment(domain: int, discovery_range: str) -> dict[str, str]:
 
 
 def _start(name: str, params: dict[str, str], env: dict[str, str], run_dir: Path) -> NodeProcess:
-    args = [sys.executable, "-m", MODULES[name], "--ros-args"]
+    spec = BY_NAME[name]
+    args = [sys.executable, "-m", spec.module, "--ros-args"]
     for key, value in params.items():
         args += ["-p", f"{key}:={value}"]
     log = run_dir / f"{name}.log"
@@ -186,7 +172,7 @@ def _start(name: str, params: dict[str, str], env: dict[str, str], run_dir: Path
         env=env,
         start_new_session=True,  # Ctrl-C reaches the orchestrator, which stops the nodes in order
     )
-    lower_priority(process.pid, BACKGROUND.get(name, 0))
+    lower_priority(process.pid, spec.niceness)
     node = NodeProcess(name, process, log)
     threading.Thread(target=_read_stdout, args=(node, process.stdout), daemon=True).start()
     return node
@@ -207,12 +193,13 @@ def _read_stdout(node: NodeProcess, stream: IO[str] | None) -> None:
     if stream is None:
         return
     for line in stream:
-        if line.startswith("PMEDS_READY"):
+        report = status.parse(line)
+        if isinstance(report, status.Ready):
             node.ready.set()
-        elif line.startswith("PMEDS_PROGRESS"):
-            node.progress.append(line)
-        elif line.startswith("PMEDS_WAITING"):
-            node.waiting = line
+        elif isinstance(report, status.Progress):
+            node.progress.append(report)
+        elif isinstance(report, status.Waiting):
+            node.waiting = report
 
 
 def _tail(node: NodeProcess, lines: int = 12) -> str:
@@ -260,23 +247,27 @@ def _watch(nodes: list[NodeProcess], scenario: Scenario, options: RunOptions) ->
         if recorder.process.poll() is not None and recorder.process.returncode != 0:
             raise RunError(_failed(recorder))
         if dynamics.progress and not options.quiet and time.monotonic() - last > 0.5:
-            _, t, rtf = dynamics.progress[-1].split()
-            shown = float(t)
-            print(f"\r  t = {shown:7.2f} / {duration:g} s   real-time factor {float(rtf):6.2f}", end="", flush=True)
+            latest = dynamics.progress[-1]
+            shown = latest.time
+            print(
+                f"\r  t = {shown:7.2f} / {duration:g} s   real-time factor {latest.real_time_factor:6.2f}",
+                end="",
+                flush=True,
+            )
             last = time.monotonic()
         time.sleep(0.05)
     if not options.quiet and shown:
         print()
-    if dynamics.process.returncode != 0:
+    if dynamics.process.returncode != ExitCode.OK:
         raise RunError(_failed(dynamics))
 
 
 def _stalled(dynamics: NodeProcess, timeout: float) -> str:
-    t = dynamics.progress[-1].split()[1] if dynamics.progress else "0"
-    text = f"no progress for {timeout:g} s at simulated t = {float(t):g} s: a node hangs"
-    if dynamics.waiting:
-        _, topic, step, _ = dynamics.waiting.split()
-        who = PUBLISHER_OF.get(topic, "?")
+    t = dynamics.progress[-1].time if dynamics.progress else 0.0
+    text = f"no progress for {timeout:g} s at simulated t = {t:g} s: a node hangs"
+    if dynamics.waiting is not None:
+        topic, step = dynamics.waiting.topic, dynamics.waiting.step
+        who = BY_PATH[topic].publisher if topic in BY_PATH else "?"
         text += f"; the dynamics waits for {topic} of step {step} (from {who})"
     else:
         text += "; the dynamics itself stopped reporting"

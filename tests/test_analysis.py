@@ -14,8 +14,8 @@ import pytest
 from rosbags.rosbag2 import Reader
 
 from pmeds_ros.analysis.run_data import compare, load_run, offline_metrics
-from pmeds_ros.bagio import RECORDED_TOPICS, message_class
 from pmeds_ros.config import CONFIG_DIR
+from pmeds_ros.interface.topics import TOPICS
 from pmeds_ros.orchestrator import domain_lock
 
 CAR = CONFIG_DIR / "vehicle.yaml"
@@ -75,7 +75,7 @@ def test_play_republishes_every_message_in_order_with_its_stamps(car_bag: Path) 
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.node import Node
 
-    from pmeds_ros.nodes.common import DATA_QOS, LATCHED_QOS
+    from pmeds_ros.nodes.base import message_class, qos_profile
 
     expected = recorded(car_bag)
     with domain_lock(None) as domain:
@@ -83,13 +83,13 @@ def test_play_republishes_every_message_in_order_with_its_stamps(car_bag: Path) 
         rclpy.init(context=context, domain_id=domain)
         node = Node("play_collector", context=context)
         received: dict[str, list[bytes]] = defaultdict(list)
-        for topic, (msgtype, latched) in RECORDED_TOPICS.items():
-            if topic in expected:
+        for t in TOPICS:
+            if t.path in expected:
                 node.create_subscription(
-                    message_class(msgtype),
-                    topic,
-                    lambda data, topic=topic: received[topic].append(bytes(data)),
-                    LATCHED_QOS if latched else DATA_QOS,
+                    message_class(t.type),
+                    t.path,
+                    lambda data, topic=t.path: received[topic].append(bytes(data)),
+                    qos_profile(t.qos),
                     raw=True,
                 )
         executor = SingleThreadedExecutor(context=context)

@@ -163,14 +163,15 @@ def wait_for_step(domain: int, run: subprocess.Popen[str], step: int, timeout: f
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.node import Node
 
-    from pmeds_ros.nodes.common import DATA_QOS
+    from pmeds_ros.interface.topics import DATA
+    from pmeds_ros.nodes.base import qos_profile
 
     context = rclpy.Context()
     rclpy.init(context=context, domain_id=domain)
     node = Node("progress_probe", context=context)
     seen = [0]
     node.create_subscription(
-        RunStatus, "/pmeds/run_status", lambda m: seen.__setitem__(0, max(seen[0], m.step)), DATA_QOS
+        RunStatus, "/pmeds/run_status", lambda m: seen.__setitem__(0, max(seen[0], m.step)), qos_profile(DATA)
     )
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(node)
@@ -260,7 +261,7 @@ def test_two_simultaneous_runs_do_not_see_each_other(tmp_path: Path) -> None:
                     time.sleep(0.2)
                 time.sleep(1.0)  # discovery settles: a second graph would show up now
                 assert probe.count_publishers("/pmeds/vehicle_state") == 1
-                assert probe.get_node_names().count("pmeds_dynamics") == 1
+                assert probe.get_node_names().count("dynamics") == 1
             finally:
                 probe.destroy_node()
                 rclpy.shutdown(context=context)

@@ -19,11 +19,14 @@ from rosbags.rosbag2 import Reader
 
 from pmeds_ros.bagio import read_messages, state_history
 from pmeds_ros.config import CONFIG_DIR, DEFAULT_SCENARIO, load_scenario
-from pmeds_ros.nodes.common import TrackBuffer
+from pmeds_ros.interface.convert import unpack
+from pmeds_ros.interface.lockstep import TrackBuffer
+from pmeds_ros.interface.topics import NAMESPACE
 from pmeds_ros.orchestrator import domain_lock
 from pmeds_ros.physics.electromagnetics.force_tables import load_tables
 from pmeds_ros.physics.electromagnetics.magnet_forces import ForceSample
 from pmeds_ros.physics.simulation.monolithic import advance_block, block_rows, simulate, stepper
+from pmeds_ros.physics.track.irregularity import UnitExcitation
 
 DURATION = 0.6  # s of simulated time per test run (600 steps)
 OVERRIDES = [f"run.duration={DURATION}", "run.settle_time=0.1"]
@@ -111,9 +114,9 @@ def check_lockstep(bag: Path, scenario_path: Path, overrides: list[str], starts:
     k and the track block of k; the block's last state leads to the next block's first."""
     messages = by_topic(bag)
     kin = {m.step: m for m in messages["/pmeds/unit_kinematics"]}
-    track = TrackBuffer(len(messages["/pmeds/unit_kinematics"][0].height))
+    track = TrackBuffer()
     for m in messages["/pmeds/track_excitation"]:
-        track.add(m)
+        track.add(m.step, unpack(UnitExcitation, m, rows=m.rows))
     forces = {m.step: m for m in messages["/pmeds/magnet_forces"]}
     states = {m.step: m for m in messages["/pmeds/vehicle_state"]}
     scenario, _ = load_scenario(scenario_path, overrides)
@@ -122,11 +125,11 @@ def check_lockstep(bag: Path, scenario_path: Path, overrides: list[str], starts:
     assert sorted(states) == list(range(0, scenario.run.n_steps + 1, block))
     for k in starts:
         rows = track.rows(k, block_rows(k, block, scenario.run.n_steps))
-        assert rows is not None and rows["vertical"].shape[1] == n_units
-        np.testing.assert_array_equal(np.array(forces[k].gap), np.array(kin[k].height) - rows["vertical"][0])
+        assert rows is not None and rows.vertical.shape[1] == n_units
+        np.testing.assert_array_equal(np.array(forces[k].gap), np.array(kin[k].height) - rows.vertical[0])
         f = forces[k]
         sample = ForceSample(*(np.array(getattr(f, name)) for name in ForceSample.__dataclass_fields__))
-        inputs = np.hstack([rows["vertical"], rows["lateral"], rows["lateral_velocity"]])
+        inputs = np.hstack([rows.vertical, rows.lateral, rows.lateral_velocity])
         x0 = np.concatenate([np.array(states[k].position)[:n], np.array(states[k].velocity)[:n]])
         got, acc, x_next = advance_block(s, x0, inputs, sample)
         np.testing.assert_array_equal(got[:, :n], np.array(states[k].position).reshape(-1, n))
@@ -221,7 +224,7 @@ def test_watch_a_live_run_with_topic_echo_and_parameters(tmp_path: Path) -> None
         assert docs[1]["step"] > docs[0]["step"]
         listing = cli("topic", "list", "--domain-id", str(domain), timeout=60)
         assert "/pmeds/magnet_forces [pmeds_msgs/msg/MagnetForces]" in listing.stdout
-        assert parameter(domain, "pmeds_forces", "expected_subscribers") == 2
+        assert parameter(domain, f"{NAMESPACE}/forces", "expected_subscribers") == 2
     finally:
         run.send_signal(signal.SIGINT)
         try:

@@ -32,3 +32,15 @@ def test_physics_imports_no_ros() -> None:
     pattern = re.compile(r"^\s*(import|from)\s+(rclpy|rosbags|pmeds_msgs|std_msgs|rosgraph_msgs)\b", re.MULTILINE)
     offenders = [p.name for p in (ROOT / "pmeds_ros" / "physics").rglob("*.py") if pattern.search(p.read_text())]
     assert offenders == []
+
+
+def test_topic_names_live_in_the_interface_table() -> None:
+    table = ROOT / "pmeds_ros" / "interface" / "topics.py"
+    offenders = [
+        f"{p.relative_to(ROOT)}:{i}"
+        for p in (ROOT / "pmeds_ros").rglob("*.py")
+        if p != table
+        for i, line in enumerate(p.read_text().splitlines(), 1)
+        if "/pmeds/" in line
+    ]
+    assert offenders == []

@@ -13,6 +13,7 @@ import yaml
 
 from pmeds_ros.bagio import StateHistory, final_metrics, read_messages, state_history
 from pmeds_ros.config import validate
+from pmeds_ros.interface.topics import MAGNET_FORCES, RUN_CONFIG, VEHICLE_STATE
 from pmeds_ros.physics.arrays import FloatArray
 from pmeds_ros.physics.electromagnetics.force_tables import ForceTables, load_tables
 from pmeds_ros.physics.ride.metrics import PointMetrics, vehicle_metrics
@@ -23,7 +24,7 @@ from pmeds_ros.physics.vehicles.vehicle import Vehicle
 
 @dataclass(frozen=True)
 class ForceHistory:
-    """/pmeds/magnet_forces at the coupling steps: arrays (blocks, n_units) in SI."""
+    """magnet_forces at the coupling steps: arrays (blocks, n_units) in SI."""
 
     steps: FloatArray  # (blocks,), step index of each row
     gap: FloatArray  # m
@@ -41,7 +42,7 @@ class RunData:
     vehicle: Vehicle
     history: StateHistory
     forces: ForceHistory
-    live_metrics: dict[str, dict[str, float]]  # final /pmeds/ride_metrics: location -> field -> value
+    live_metrics: dict[str, dict[str, float]]  # final ride_metrics: location -> field -> value
 
     @property
     def time_step(self) -> float:
@@ -56,18 +57,18 @@ class RunData:
 
 def load_run(bag: Path, tables: ForceTables | None = None) -> RunData:
     """Read a bag written by `pmeds-ros run`. The vehicle (measuring points) is rebuilt
-    from the scenario stored in the bag's /pmeds/run_config."""
+    from the scenario stored in the bag's run_config."""
     if not (bag / "metadata.yaml").is_file():
         raise ValueError(f"{bag}: not a rosbag2 bag (no metadata.yaml)")
-    configs = [m for _, _, m in read_messages(bag, ["/pmeds/run_config"])]
+    configs = [m for _, _, m in read_messages(bag, [RUN_CONFIG.path])]
     if not configs:
-        raise ValueError(f"{bag}: no /pmeds/run_config: the bag does not say how it was produced")
+        raise ValueError(f"{bag}: no {RUN_CONFIG.path}: the bag does not say how it was produced")
     resolved = yaml.safe_load(configs[0].scenario)
-    scenario = validate(Scenario, resolved, f"{bag} (/pmeds/run_config)")
+    scenario = validate(Scenario, resolved, f"{bag} ({RUN_CONFIG.path})")
     tables = tables if tables is not None else load_tables(scenario.electromagnetics)
-    states = [m for _, _, m in read_messages(bag, ["/pmeds/vehicle_state"])]
+    states = [m for _, _, m in read_messages(bag, [VEHICLE_STATE.path])]
     history = state_history(states)
-    forces = sorted((m for _, _, m in read_messages(bag, ["/pmeds/magnet_forces"])), key=lambda m: int(m.step))
+    forces = sorted((m for _, _, m in read_messages(bag, [MAGNET_FORCES.path])), key=lambda m: int(m.step))
 
     def rows(name: str) -> FloatArray:
         return np.array([np.asarray(getattr(m, name), dtype=float) for m in forces])

@@ -21,18 +21,18 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 
-from pmeds_ros.nodes.common import (
-    CLOCK,
-    DATA_QOS,
-    MAGNET_FORCES,
-    TRACK_EXCITATION,
-    UNIT_KINEMATICS,
-    VEHICLE_STATE,
-    FastLoop,
-    announce_ready,
-    spin,
-    stamp,
-)
+from pmeds_ros.interface import topics
+from pmeds_ros.interface.convert import field_names
+from pmeds_ros.interface.status import Ready, report
+from pmeds_ros.nodes.base import qos_profile, stamp
+from pmeds_ros.nodes.runtime import FastLoop
+from pmeds_ros.physics.electromagnetics.magnet_forces import ForceSample
+from pmeds_ros.physics.track.irregularity import UnitExcitation
+from pmeds_ros.physics.vehicles.vehicle import Kinematics
+
+DATA_QOS = qos_profile(topics.DATA)
+CLOCK, UNIT_KINEMATICS, TRACK_EXCITATION = topics.CLOCK.path, topics.UNIT_KINEMATICS.path, topics.TRACK_EXCITATION.path
+MAGNET_FORCES, VEHICLE_STATE = topics.MAGNET_FORCES.path, topics.VEHICLE_STATE.path
 
 H_NS = 1_000_000
 
@@ -57,11 +57,7 @@ def run_role(role: str, n_steps: int, n_dof: int, n_units: int, span: int) -> in
             pub_clock = node.create_publisher(Clock, CLOCK, DATA_QOS)
             pub_kin = node.create_publisher(UnitKinematics, UNIT_KINEMATICS, DATA_QOS)
             pub_state = node.create_publisher(VehicleState, VEHICLE_STATE, DATA_QOS)
-            kin = _filled(
-                UnitKinematics(),
-                ["height", "vertical_velocity", "lateral", "lateral_velocity", "relative_velocity"],
-                n_units,
-            )
+            kin = _filled(UnitKinematics(), list(field_names(Kinematics)), n_units)
             vs = _filled(VehicleState(), ["position", "velocity", "acceleration"], n_dof)
             vs.gap = [0.01] * n_units  # type: ignore[attr-defined]
             vs.rows = 1  # type: ignore[attr-defined]
@@ -105,7 +101,7 @@ def run_role(role: str, n_steps: int, n_dof: int, n_units: int, span: int) -> in
             ):
                 loop.spin_once(0.02)
             time.sleep(1.0)  # let the others finish matching
-            announce_ready(node)
+            report(Ready(node.get_name()))
             start = time.perf_counter()
             begin(0)
             while not state["done"]:
@@ -116,7 +112,7 @@ def run_role(role: str, n_steps: int, n_dof: int, n_units: int, span: int) -> in
                 pub.wait_for_all_acked(rclpy.duration.Duration(seconds=5.0))
         elif role == "track":
             pub = node.create_publisher(TrackExcitation, TRACK_EXCITATION, DATA_QOS)
-            fields = ["vertical", "vertical_velocity", "lateral", "lateral_velocity"]
+            fields = list(field_names(UnitExcitation))
             msg = _filled(TrackExcitation(), fields, n_units * (span + 1))
 
             def send(k: int) -> None:
@@ -138,9 +134,7 @@ def run_role(role: str, n_steps: int, n_dof: int, n_units: int, span: int) -> in
             subs.append(node.create_subscription(Clock, CLOCK, on_clock, DATA_QOS))
         elif role == "forces":
             pub = node.create_publisher(MagnetForces, MAGNET_FORCES, DATA_QOS)
-            names = ["gap", "gap_rate", "lift", "lift_dgap", "drag", "drag_dgap", "lateral", "lateral_damping"]
-            names += ["damping", "damping_drelative_speed", "track_vertical_velocity"]
-            out = _filled(MagnetForces(), names, n_units)
+            out = _filled(MagnetForces(), list(field_names(ForceSample)), n_units)
             waiting: list[int] = []
 
             def answer() -> None:
@@ -171,7 +165,9 @@ def run_role(role: str, n_steps: int, n_dof: int, n_units: int, span: int) -> in
         else:
             raise SystemExit(f"unknown role {role}")
         if subs:
-            spin(node, subs)
+            loop = FastLoop(node, subs)
+            while rclpy.ok() and loop.spin_once(0.05):
+                pass
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:

@@ -23,8 +23,10 @@ from pmeds_ros.config import (
     load_electromagnetics,
     load_scenario,
 )
-from pmeds_ros.nodes.common import default_track_blocks
-from pmeds_ros.orchestrator import BACKGROUND, RunOptions, domain_lock, lower_priority, node_environment
+from pmeds_ros.interface.nodes import BY_NAME
+from pmeds_ros.interface.topics import RUN_CONFIG, RUN_STATUS
+from pmeds_ros.nodes.context import default_track_blocks
+from pmeds_ros.orchestrator import RunOptions, domain_lock, lower_priority, node_environment
 from pmeds_ros.orchestrator import run as run_graph
 from pmeds_ros.physics.electromagnetics.end_damping import end_damping_force
 from pmeds_ros.physics.electromagnetics.force_tables import load_tables
@@ -170,7 +172,7 @@ def bare_chain(n_steps: int, n_dof: int, n_units: int, span: int) -> float:
             for role in ("sink", "track", "forces", "dynamics")
         }
         for role, p in procs.items():  # the same priorities as the rig's nodes
-            lower_priority(p.pid, BACKGROUND.get("recorder" if role == "sink" else role, 0))
+            lower_priority(p.pid, BY_NAME["recorder" if role == "sink" else role].niceness)
         try:
             out, _ = procs["dynamics"].communicate(timeout=600)
         finally:
@@ -192,9 +194,9 @@ def graph_steps_per_second(bag: Path) -> tuple[float, int]:
     """(steps per second, number of coordinates) of a recorded run, from its last
     RunStatus (stepping only; start-up excluded) and its RunConfig."""
     last = None
-    for _, _, msg in read_messages(bag, ["/pmeds/run_status"]):
+    for _, _, msg in read_messages(bag, [RUN_STATUS.path]):
         last = msg
-    config = next(m for _, _, m in read_messages(bag, ["/pmeds/run_config"]))
+    config = next(m for _, _, m in read_messages(bag, [RUN_CONFIG.path]))
     if last is None:
         raise RuntimeError(f"{bag}: no run status recorded")
     return float(last.real_time_factor) / float(config.time_step), len(config.dof_names)

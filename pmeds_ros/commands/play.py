@@ -17,7 +17,7 @@ from typing import Any
 
 from rosbags.rosbag2 import Reader
 
-from pmeds_ros.bagio import RECORDED_TOPICS, message_class
+from pmeds_ros.interface.topics import BY_PATH, DATA, RUN_CONFIG
 
 HELP = "republish a bag's topics with /clock, paced on its simulated time (like ros2 bag play)"
 DESCRIPTION = (
@@ -68,7 +68,7 @@ def execute(args: argparse.Namespace) -> int:
     import rclpy
     from rclpy.node import Node
 
-    from pmeds_ros.nodes.common import DATA_QOS, LATCHED_QOS
+    from pmeds_ros.nodes.base import message_class, qos_profile
 
     rclpy.init()
     node: Any = Node("pmeds_play")
@@ -83,10 +83,8 @@ def execute(args: argparse.Namespace) -> int:
                 raise SystemExit(f"pmeds-ros play: {args.bag} has no topic {', '.join(sorted(missing))}")
             pubs = {}
             for c in conns:
-                latched = RECORDED_TOPICS.get(c.topic, ("", False))[1]
-                pubs[c.topic] = node.create_publisher(
-                    message_class(c.msgtype), c.topic, LATCHED_QOS if latched else DATA_QOS
-                )
+                qos = BY_PATH[c.topic].qos if c.topic in BY_PATH else DATA
+                pubs[c.topic] = node.create_publisher(message_class(c.msgtype), c.topic, qos_profile(qos))
             deadline = time.monotonic() + args.timeout
             while any(p.get_subscription_count() < args.wait_for_subscribers for p in pubs.values()):
                 if time.monotonic() > deadline:
@@ -97,7 +95,7 @@ def execute(args: argparse.Namespace) -> int:
                 rclpy.spin_once(node, timeout_sec=0.05)
             start_wall, first = time.perf_counter(), None
             for conn, t, raw in reader.messages(connections=conns):
-                if conn.topic != "/pmeds/run_config":  # log time 0: a run's configuration comes first
+                if conn.topic != RUN_CONFIG.path:  # log time 0: a run's configuration comes first
                     first = t if first is None else first
                     if args.rate > 0:
                         delay = start_wall + (t - first) * 1e-9 / args.rate - time.perf_counter()

@@ -6,6 +6,7 @@ import argparse
 from pathlib import Path
 
 from pmeds_ros.config import DEFAULT_SCENARIO, load_scenario
+from pmeds_ros.interface.topics import CONTROL_COMMAND
 from pmeds_ros.orchestrator import RunError, RunOptions, run, summary
 
 HELP = "run a scenario through the ROS 2 node graph and record it to bags/<name>/"
@@ -57,7 +58,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--controller",
         choices=["none", "lockstep", "latest"],
         default=None,
-        help="accept actuator commands on /pmeds/control_command (same as run.controller=...): lockstep waits "
+        help=f"accept actuator commands on {CONTROL_COMMAND.path} (same as run.controller=...): lockstep waits "
         "for the command of every block (deterministic), latest holds the last valid one",
     )
     parser.add_argument(

@@ -18,6 +18,7 @@ from pmeds_ros.analysis.sweep_figures import all_figures
 from pmeds_ros.analysis.tables import write_tables
 from pmeds_ros.bagio import read_messages
 from pmeds_ros.config import CONFIG_DIR, validate
+from pmeds_ros.interface.topics import RUN_CONFIG
 from pmeds_ros.physics.scenario import Scenario
 
 DEFAULT_SWEEP = CONFIG_DIR / "sweep.yaml"
@@ -77,8 +78,8 @@ def execute(args: argparse.Namespace) -> int:
     out.mkdir(parents=True, exist_ok=True)
     written = write_tables(rows, out / "results", f"Sweep {spec.name}: final metrics of every run and point")
     written += all_figures(rows, out)
-    config = next(m for _, _, m in read_messages(bag_dir / runs[0].name, ["/pmeds/run_config"]))
-    recorded = validate(Scenario, yaml.safe_load(config.scenario), f"{bag_dir / runs[0].name} (/pmeds/run_config)")
+    config = next(m for _, _, m in read_messages(bag_dir / runs[0].name, [RUN_CONFIG.path]))
+    recorded = validate(Scenario, yaml.safe_load(config.scenario), f"{bag_dir / runs[0].name} ({RUN_CONFIG.path})")
     report = write_report(out / "report.md", spec, recorded, rows, written[3:], wall, ran, skipped)
     print(f"{ran} runs made, {skipped} complete from before, {wall:.0f} s wall")
     print(f"report: {report}")

@@ -17,7 +17,7 @@ from typing import Any
 
 import yaml
 
-from pmeds_ros.bagio import message_class
+from pmeds_ros.interface.topics import VEHICLE_STATE
 
 HELP = "watch a running rig: list topics, echo messages as YAML, measure rates (like ros2 topic)"
 DESCRIPTION = (
@@ -35,7 +35,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     ):
         p = actions.add_parser(name, help=text, description=text)
         if name != "list":
-            p.add_argument("topic", help="topic name, e.g. /pmeds/vehicle_state")
+            p.add_argument("topic", help=f"topic name, e.g. {VEHICLE_STATE.path}")
         p.add_argument("--domain-id", type=int, default=None, help="ROS domain of the run (default: $ROS_DOMAIN_ID)")
         if name == "echo":
             p.add_argument("--once", action="store_true", help="print one message and exit")
@@ -68,6 +68,8 @@ def execute(args: argparse.Namespace) -> int:
     import rclpy
     from rclpy.executors import ExternalShutdownException
     from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+
+    from pmeds_ros.nodes.base import message_class
 
     args.topic = getattr(args, "topic", None)
     args.once = getattr(args, "once", False)

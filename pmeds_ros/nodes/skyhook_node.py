@@ -1,7 +1,7 @@
 """Example controller node: skyhook damping of every magnet unit, a starting point to copy.
 
-Subscribes /pmeds/unit_kinematics (the dynamics publishes it at the first step k of every
-block) and answers with /pmeds/control_command for the same step: one force per unit,
+Subscribes unit_kinematics (the dynamics publishes it at the first step k of every block)
+and answers with control_command for the same step: one force per unit,
 F = -gain * (the magnet's absolute vertical velocity), acting between the magnet and its
 damping-plate carrier. With `run.controller: lockstep` the dynamics waits for this answer
 every block, so runs stay deterministic; with `latest` it holds whatever came last.
@@ -14,40 +14,25 @@ run's domain:  python -m pmeds_ros.nodes.skyhook_node --ros-args -p gain:=3000
 from __future__ import annotations
 
 import sys
-from typing import Any
 
 from pmeds_msgs.msg import ControlCommand, UnitKinematics
-from rclpy.node import Node
 
-from pmeds_ros.nodes.common import (
-    CONTROL_COMMAND,
-    DATA_QOS,
-    UNIT_KINEMATICS,
-    announce_when_connected,
-    pack,
-    run_node,
-    values,
-)
+from pmeds_ros.interface.convert import pack, values
+from pmeds_ros.interface.exit_codes import ExitCode
+from pmeds_ros.interface.topics import CONTROL_COMMAND, UNIT_KINEMATICS
+from pmeds_ros.nodes.base import RigNode
+from pmeds_ros.nodes.runtime import run_node
 from pmeds_ros.physics.control import skyhook
 
 
-class SkyhookNode(Node):
+class SkyhookNode(RigNode):
     def __init__(self) -> None:
-        super().__init__("pmeds_controller")
-        self.declare_parameter("gain", 2000.0)
-        self.declare_parameter("expected_subscribers", 1)
-        self.declare_parameter("scenario", "")  # accepted like every node's; not needed
-        self.gain = float(self.get_parameter("gain").value)
-        if self.gain < 0:
-            raise SystemExit(f"pmeds_controller: gain must be >= 0 N s/m, got {self.gain}")
-        self.pub = self.create_publisher(ControlCommand, CONTROL_COMMAND, DATA_QOS)
-        self.sub = self.create_subscription(UnitKinematics, UNIT_KINEMATICS, self.on_kinematics, DATA_QOS)
-        minimum = int(self.get_parameter("expected_subscribers").value)
-        announce_when_connected(self, [self.pub], [self.sub], minimum)
+        super().__init__("controller")
+        self.gain = float(self.parameter("gain", 2000.0, "skyhook gain, N s/m", lo=0.0, hi=1e9))
+        self.pub = self.advertise(CONTROL_COMMAND)
+        self.sub = self.subscribe(UNIT_KINEMATICS, self.on_kinematics)
+        self.ready_when_connected([self.pub], [self.sub], self.expected_subscribers)
         self.out = ControlCommand()
-
-    def data_subscriptions(self) -> list[Any]:
-        return [self.sub]
 
     def on_kinematics(self, msg: UnitKinematics) -> None:
         out = self.out
@@ -57,7 +42,7 @@ class SkyhookNode(Node):
         self.pub.publish(out)
 
     def on_exit(self, interrupted: bool) -> int:
-        return 0  # the orchestrator stops a controller with SIGINT after the run
+        return int(ExitCode.OK)  # the orchestrator stops a controller with SIGINT after the run
 
 
 def main(argv: list[str] | None = None) -> int:

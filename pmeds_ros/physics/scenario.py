@@ -28,7 +28,7 @@ class RunSpec:
     # physics steps per exchange between the nodes: the nonlinear remainder of the magnet
     # forces is evaluated at every coupling step and held in between (physics/integrator.py)
     coupling_steps: Annotated[int, Ge(1)] = 1
-    # external actuator commands on /pmeds/control_command: none; lockstep (the dynamics
+    # external actuator commands on the control_command topic: none; lockstep (the dynamics
     # waits for the command of every block, deterministic); latest (free-running: the
     # latest valid command is held, zero before the first)
     controller: Literal["none", "lockstep", "latest"] = "none"

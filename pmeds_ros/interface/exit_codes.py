@@ -1,0 +1,14 @@
+"""Exit statuses of node processes and of `pmeds-ros` commands."""
+
+from __future__ import annotations
+
+from enum import IntEnum
+
+
+class ExitCode(IntEnum):
+    OK = 0
+    FAILED = 1  # a node failed or a run did not finish (the message names which and why)
+    CONFIGURATION = 2  # a bad configuration or command line: nothing was started
+    TOUCHDOWN = 3  # a magnet's gap closed, or the motion left the force tables
+    COMMAND_TIMEOUT = 4  # lockstep: the controller's command came later than run.command_timeout
+    INTERRUPTED = 130  # SIGINT / Ctrl-C (128 + 2)

@@ -1,0 +1,134 @@
+"""Every topic of the rig in one table: name, type, QoS, rate, publisher and content.
+
+Names are relative and resolve in the nodes' namespace, NAMESPACE (`/pmeds` by default),
+so ROS remapping works: `--ros-args -r __ns:=/rig2` moves a whole graph, `-r
+vehicle_state:=/other` one topic. `/clock` is absolute, as ROS simulated time requires.
+Bags and the analysis use the names as resolved in the default namespace (`Topic.path`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+NAMESPACE = "/pmeds"
+DATA_DEPTH = 1000  # keep-last depth of data topics: deep enough for a slow subscriber to catch up
+REPORT_DEPTH = 1000  # keep-last depth of the latched reports: every interim ride report of a run stays
+
+
+@dataclass(frozen=True)
+class Qos:
+    """A topic's QoS; always reliable and keep-last."""
+
+    durability: Literal["volatile", "transient_local"]
+    depth: int
+
+    @property
+    def latched(self) -> bool:
+        return self.durability == "transient_local"
+
+
+DATA = Qos("volatile", DATA_DEPTH)
+
+
+@dataclass(frozen=True)
+class Topic:
+    name: str  # relative to the nodes' namespace, or absolute (/clock)
+    type: str  # ROS message type, pkg/msg/Name
+    qos: Qos
+    rate: str  # how often, in simulated time
+    publisher: str  # the node that publishes it (its orchestrator key)
+    content: str  # what it carries, with units
+
+    @property
+    def path(self) -> str:
+        """The name as resolved in the default namespace, e.g. /pmeds/vehicle_state."""
+        return self.name if self.name.startswith("/") else f"{NAMESPACE}/{self.name}"
+
+
+CLOCK = Topic(
+    "/clock", "rosgraph_msgs/msg/Clock", DATA, "every block", "dynamics", "simulated time of the block's first step"
+)
+UNIT_KINEMATICS = Topic(
+    "unit_kinematics",
+    "pmeds_msgs/msg/UnitKinematics",
+    DATA,
+    "every block",
+    "dynamics",
+    "per unit: height above the smooth track (m), vertical velocity (m/s), lateral (m, m/s), "
+    "velocity relative to the damping plates (m/s)",
+)
+TRACK_EXCITATION = Topic(
+    "track_excitation",
+    "pmeds_msgs/msg/TrackExcitation",
+    DATA,
+    "every 0.1 s, one message ahead",
+    "track",
+    "rows of consecutive steps x units: vertical irregularity (m, + up) and its rate (m/s), lateral (m, m/s)",
+)
+MAGNET_FORCES = Topic(
+    "magnet_forces",
+    "pmeds_msgs/msg/MagnetForces",
+    DATA,
+    "every block",
+    "forces",
+    "per unit: gap (m), lift (N) and d/dgap (N/m), drag, lateral force and damping (N s/m), "
+    "end-plate damping force (N) and its slope (N s/m)",
+)
+VEHICLE_STATE = Topic(
+    "vehicle_state",
+    "pmeds_msgs/msg/VehicleState",
+    DATA,
+    "every block",
+    "dynamics",
+    "rows = the block's steps: generalised coordinates from trim (m or rad), velocities, accelerations, "
+    "every unit's gap (m)",
+)
+CONTROL_COMMAND = Topic(
+    "control_command",
+    "pmeds_msgs/msg/ControlCommand",
+    DATA,
+    "every block, from a controller",
+    "controller",
+    "per unit: actuator force (N, + pushing the magnet up) for step `step`",
+)
+RIDE_METRICS = Topic(
+    "ride_metrics",
+    "pmeds_msgs/msg/RideMetrics",
+    Qos("transient_local", REPORT_DEPTH),
+    "every report_period (5 s), and final",
+    "metrics",
+    "per measuring point: Sperling W vertical and lateral, RMS and peak acceleration (m/s^2), "
+    "max displacement (m), Wb / Wd weighted RMS (m/s^2)",
+)
+RUN_CONFIG = Topic(
+    "run_config",
+    "pmeds_msgs/msg/RunConfig",
+    Qos("transient_local", 1),
+    "once",
+    "dynamics",
+    "the full resolved scenario (YAML), seed, time step, coupling steps, DOF and unit names",
+)
+RUN_STATUS = Topic(
+    "run_status",
+    "pmeds_msgs/msg/RunStatus",
+    DATA,
+    "10 Hz of simulated time",
+    "dynamics",
+    "step, state (STARTING/RUNNING/DONE/FAILED), real-time factor, rejected commands",
+)
+
+TOPICS: tuple[Topic, ...] = (
+    CLOCK,
+    UNIT_KINEMATICS,
+    TRACK_EXCITATION,
+    MAGNET_FORCES,
+    VEHICLE_STATE,
+    CONTROL_COMMAND,
+    RIDE_METRICS,
+    RUN_CONFIG,
+    RUN_STATUS,
+)
+BY_PATH = {t.path: t for t in TOPICS}
+# topics with one message per coupling step, stamped with that step
+PER_BLOCK = (CLOCK, UNIT_KINEMATICS, MAGNET_FORCES, VEHICLE_STATE)

@@ -1,0 +1,142 @@
+"""What every node of the rig is: `RigNode`, the contract that `runtime.run_node` runs.
+
+A node declares its parameters with descriptors (typed, with ranges, read-only unless
+they can change during a run), creates its publishers and subscriptions from the topic
+table (`interface.topics`: type and QoS come from there), tells the orchestrator when its
+topics are connected, and answers three questions of the runtime: which subscriptions
+carry data (served by the fast loop), whether it has finished, and its exit status.
+"""
+
+from __future__ import annotations
+
+import importlib
+from collections.abc import Callable, Sequence
+from typing import Any
+
+from builtin_interfaces.msg import Time
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.publisher import Publisher
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.subscription import Subscription
+from rclpy.timer import Timer
+
+from pmeds_ros.interface.exit_codes import ExitCode
+from pmeds_ros.interface.status import Ready, report
+from pmeds_ros.interface.topics import NAMESPACE, Qos, Topic
+
+
+def qos_profile(qos: Qos) -> QoSProfile:
+    """The rclpy QoS of a topic table entry."""
+    durability = DurabilityPolicy.TRANSIENT_LOCAL if qos.latched else DurabilityPolicy.VOLATILE
+    return QoSProfile(
+        reliability=ReliabilityPolicy.RELIABLE, durability=durability, history=HistoryPolicy.KEEP_LAST, depth=qos.depth
+    )
+
+
+def message_class(type_name: str) -> Any:
+    """The generated Python class of a ROS message type 'pkg/msg/Name'."""
+    package, _, name = type_name.split("/")
+    return getattr(importlib.import_module(f"{package}.msg"), name)
+
+
+def stamp(step: int, time_step_ns: int) -> Time:
+    """Simulated time of step k as a ROS time."""
+    t = step * time_step_ns
+    return Time(sec=t // 1_000_000_000, nanosec=t % 1_000_000_000)
+
+
+def step_of(t: Time, time_step_ns: int) -> int:
+    """The step index of a simulated time."""
+    return round((int(t.sec) * 1_000_000_000 + int(t.nanosec)) / time_step_ns)
+
+
+def connected(publishers: Sequence[Publisher], subscriptions: Sequence[Subscription], minimum: int) -> bool:
+    """True once every publisher has >= `minimum` matched subscriptions and every
+    subscription >= 1 matched publisher."""
+    return all(p.get_subscription_count() >= minimum for p in publishers) and all(
+        s.get_publisher_count() >= 1 for s in subscriptions
+    )
+
+
+class RigNode(Node):
+    """A node of the rig, in the rig's namespace (topics.NAMESPACE), with the common read-only parameters
+    `scenario` (the resolved scenario YAML it runs) and `expected_subscribers` (how many
+    subscribers each of its publishers must have before it reports ready)."""
+
+    def __init__(self, name: str, *, use_sim_time: bool = False) -> None:
+        overrides = [Parameter("use_sim_time", value=True)] if use_sim_time else []
+        super().__init__(name, namespace=NAMESPACE, parameter_overrides=overrides)
+        self.data: list[Subscription] = []
+        self.scenario_path = str(self.parameter("scenario", "", "the resolved scenario YAML this node runs"))
+        self.expected_subscribers = int(
+            self.parameter("expected_subscribers", 1, "subscribers per publisher before the node is ready", lo=0, hi=64)
+        )
+
+    # ---- the contract with runtime.run_node -----------------------------------------------
+    def data_subscriptions(self) -> list[Subscription]:
+        """Subscriptions served by the fast loop (those made with `subscribe`)."""
+        return self.data
+
+    def finished(self) -> bool:
+        """True once the node's work is done and it may exit."""
+        return False
+
+    def on_exit(self, interrupted: bool) -> int:
+        """The process's exit status, called once as it stops."""
+        return int(ExitCode.INTERRUPTED if interrupted else ExitCode.OK)
+
+    # ---- helpers ------------------------------------------------------------------------------
+    def parameter(
+        self,
+        name: str,
+        default: Any,
+        description: str,
+        *,
+        read_only: bool = True,
+        lo: float | None = None,
+        hi: float | None = None,
+    ) -> Any:
+        """Declare a parameter and return its value. A range (`lo`..`hi`, inclusive) is checked
+        here too, since overrides given at start-up bypass the descriptor's range."""
+        descriptor = ParameterDescriptor(description=description, read_only=read_only)
+        if lo is not None and hi is not None:
+            if isinstance(default, int) and not isinstance(default, bool):
+                descriptor.integer_range = [IntegerRange(from_value=int(lo), to_value=int(hi), step=1)]
+            else:
+                descriptor.floating_point_range = [FloatingPointRange(from_value=float(lo), to_value=float(hi))]
+        value = self.declare_parameter(name, default, descriptor).value
+        if (lo is not None and value < lo) or (hi is not None and value > hi):
+            raise SystemExit(f"{self.get_name()}: parameter {name} must be in [{lo}, {hi}], got {value}")
+        return value
+
+    def advertise(self, topic: Topic) -> Publisher:
+        """A publisher of `topic` with the table's type and QoS."""
+        return self.create_publisher(message_class(topic.type), topic.name, qos_profile(topic.qos))
+
+    def subscribe(self, topic: Topic, callback: Callable[[Any], None], raw: bool = False) -> Subscription:
+        """A data subscription of `topic` with the table's type and QoS (served by the fast loop)."""
+        sub = self.create_subscription(message_class(topic.type), topic.name, callback, qos_profile(topic.qos), raw=raw)
+        self.data.append(sub)
+        return sub
+
+    def steady_timer(self, period: float, callback: Callable[[], None]) -> Timer:
+        """A wall-clock timer: simulated time stands still until the dynamics steps."""
+        return self.create_timer(period, callback, clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    def report_ready(self) -> None:
+        report(Ready(self.get_name()))
+
+    def ready_when_connected(
+        self, publishers: Sequence[Publisher], subscriptions: Sequence[Subscription], minimum: int
+    ) -> None:
+        """Poll on the wall clock until `connected`, then report readiness once."""
+
+        def check() -> None:
+            if connected(publishers, subscriptions, minimum):
+                self.destroy_timer(timer)
+                self.report_ready()
+
+        timer = self.steady_timer(0.02, check)

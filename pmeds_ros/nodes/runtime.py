@@ -1,0 +1,111 @@
+"""How a node process runs: rclpy set-up, the fast loop serving the node's data
+subscriptions, and the exit status."""
+
+from __future__ import annotations
+
+import sys
+import time
+from collections.abc import Callable, Sequence
+
+import rclpy
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.impl.implementation_singleton import rclpy_implementation
+from rclpy.node import Node
+from rclpy.signals import SignalHandlerGuardCondition
+from rclpy.subscription import Subscription
+
+from pmeds_ros.interface.exit_codes import ExitCode
+from pmeds_ros.nodes.base import RigNode
+
+
+class FastLoop:
+    """Spin a node with its data subscriptions served from a dedicated wait set.
+
+    rclpy's executors rebuild their wait set in Python on every callback, which costs a few
+    hundred microseconds per message; the lockstep exchanges several messages per block.
+    This loop waits on the data subscriptions (and SIGINT) directly and takes their
+    messages, the way rclpy's own `wait_for_message` does, and gives the node's executor a
+    turn at least every `service_period` s for everything else (parameter services,
+    timers). Callbacks are the subscriptions' own, whichever path takes the message.
+    """
+
+    def __init__(self, node: Node, subscriptions: Sequence[Subscription], service_period: float = 0.05):
+        self.node = node
+        self.subs = list(subscriptions)
+        self.executor = SingleThreadedExecutor(context=node.context)
+        self.executor.add_node(node)
+        self.wait_set = rclpy_implementation.WaitSet(len(self.subs), 1, 0, 0, 0, 0, node.context.handle)
+        self.guard = SignalHandlerGuardCondition(context=node.context)
+        self.service_period = service_period
+        self.last_service = 0.0
+
+    def spin_once(self, timeout: float = 0.05) -> bool:
+        """Wait up to `timeout` s for data and handle it; False once SIGINT arrived."""
+        now = time.monotonic()
+        if now - self.last_service >= self.service_period:
+            self.executor.spin_once(timeout_sec=0.0)
+            self.last_service = now
+        ws = self.wait_set
+        ws.clear_entities()
+        for sub in self.subs:
+            ws.add_subscription(sub.handle)
+        ws.add_guard_condition(self.guard.handle)
+        ws.wait(int(timeout * 1e9))
+        if self.guard.handle.pointer in ws.get_ready_entities("guard_condition"):
+            return False
+        ready = ws.get_ready_entities("subscription")
+        for sub in self.subs:
+            if sub.handle.pointer in ready:
+                with sub.handle:
+                    taken = sub.handle.take_message(sub.msg_type, sub.raw)
+                if taken is not None:
+                    sub.callback(taken[0])
+        return True
+
+    def destroy(self) -> None:
+        self.guard.destroy()
+        self.executor.remove_node(self.node)
+        self.executor.shutdown(timeout_sec=0.0)
+
+
+def spin(node: RigNode) -> bool:
+    """Run `node` with a FastLoop until SIGINT, shutdown or `node.finished()`; False when
+    SIGINT ended it."""
+    loop = FastLoop(node, node.data_subscriptions())
+    try:
+        while rclpy.ok() and not node.finished():
+            if not loop.spin_once(0.05):
+                return False
+        return True
+    finally:
+        loop.destroy()
+
+
+def run_node(factory: Callable[[], RigNode], argv: list[str] | None = None) -> int:
+    """A node process's main: init rclpy, build the node, spin it until it has finished or
+    SIGINT, and return its `on_exit(interrupted)` status (a SystemExit's code when building
+    or running it raised one)."""
+    rclpy.init(args=argv if argv is not None else sys.argv)
+    node = None
+    interrupted = False
+    code = int(ExitCode.OK)
+    try:
+        node = factory()
+        interrupted = not spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        interrupted = True
+    except SystemExit as exc:
+        if isinstance(exc.code, int):
+            code = exc.code
+        else:
+            print(exc.code, file=sys.stderr)
+            code = int(ExitCode.FAILED)
+    finally:
+        if node is not None:
+            if code == ExitCode.OK:
+                code = int(node.on_exit(interrupted))
+            node.destroy_node()
+        rclpy.try_shutdown()
+    if node is None and interrupted:
+        code = int(ExitCode.INTERRUPTED)
+    return code
