@@ -11,6 +11,7 @@ of every parameter that shapes them.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import hashlib
 import json
 import os
@@ -217,9 +218,22 @@ class ForceTables:
         )
 
 
+@functools.cache
+def _source_hash() -> str:
+    """Hash of the electromagnetics code: a changed model never reads tables built by another."""
+    digest = hashlib.sha256()
+    for path in sorted(Path(__file__).parent.glob("*.py")):
+        digest.update(path.read_bytes())
+    return digest.hexdigest()
+
+
 def table_key(model: Electromagnetics) -> str:
-    """Hash of everything that shapes the tables."""
-    payload = json.dumps({"version": MODEL_VERSION, "model": dataclasses.asdict(model)}, sort_keys=True, default=str)
+    """Hash of everything that shapes the tables: the parameters and the code."""
+    payload = json.dumps(
+        {"version": MODEL_VERSION, "source": _source_hash(), "model": dataclasses.asdict(model)},
+        sort_keys=True,
+        default=str,
+    )
     return hashlib.sha256(payload.encode()).hexdigest()[:20]
 
 
