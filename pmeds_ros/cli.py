@@ -9,6 +9,7 @@ import sys
 
 from pmeds_ros.commands import COMMANDS
 from pmeds_ros.config import ConfigError
+from pmeds_ros.interface.exit_codes import ExitCode
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -40,10 +41,10 @@ def main(argv: list[str] | None = None) -> int:
             print("pmeds-ros: configuration errors:\n" + text, file=sys.stderr)
         else:
             print(f"pmeds-ros: configuration error: {text}", file=sys.stderr)
-        return 2
+        return ExitCode.CONFIGURATION
     except KeyboardInterrupt:
         print("pmeds-ros: interrupted", file=sys.stderr)
-        return 130
+        return ExitCode.INTERRUPTED
     return code
 
 

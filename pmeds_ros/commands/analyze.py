@@ -11,6 +11,7 @@ from pathlib import Path
 from pmeds_ros.analysis.plots import plot_gaps_forces, plot_histories, plot_psds
 from pmeds_ros.analysis.run_data import compare, load_run, offline_metrics
 from pmeds_ros.analysis.tables import Row, write_tables
+from pmeds_ros.interface.exit_codes import ExitCode
 from pmeds_ros.physics.ride.metrics import PointMetrics, grade
 
 TOLERANCE = 1e-9  # relative: offline and live metrics come from the same code and data
@@ -52,7 +53,7 @@ def execute(args: argparse.Namespace) -> int:
         verdict = "equal the live metrics" if difference <= TOLERANCE else "DIFFER from the live metrics"
         print(f"{bag}: {len(offline)} points; offline metrics {verdict} (largest relative difference {difference:.1e})")
         if difference > TOLERANCE:
-            code = 1
+            code = ExitCode.FAILED
         out = (
             args.out if args.out is not None else (bag / "analysis" if len(args.bags) == 1 else bag.parent / "analysis")
         )

@@ -17,6 +17,7 @@ from typing import Any
 
 from rosbags.rosbag2 import Reader
 
+from pmeds_ros.interface.exit_codes import ExitCode
 from pmeds_ros.interface.topics import BY_PATH, DATA, RUN_CONFIG
 
 HELP = "republish a bag's topics with /clock, paced on its simulated time (like ros2 bag play)"
@@ -107,7 +108,7 @@ def execute(args: argparse.Namespace) -> int:
                 p.wait_for_all_acked(rclpy.duration.Duration(seconds=10.0))
     except KeyboardInterrupt:
         print(f"pmeds-ros play: interrupted after {count} messages")
-        return 130
+        return ExitCode.INTERRUPTED
     finally:
         node.destroy_node()
         rclpy.try_shutdown()

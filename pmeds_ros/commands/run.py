@@ -6,6 +6,7 @@ import argparse
 from pathlib import Path
 
 from pmeds_ros.config import DEFAULT_SCENARIO, load_scenario
+from pmeds_ros.interface.exit_codes import ExitCode
 from pmeds_ros.interface.topics import CONTROL_COMMAND
 from pmeds_ros.orchestrator import RunError, RunOptions, run, summary
 
@@ -124,10 +125,10 @@ def run_variant(args: argparse.Namespace, overrides: list[str], label: str) -> i
         report = run(scenario, resolved, options)
     except RunError as exc:
         print(f"pmeds-ros run: failed: {exc}")
-        return 1
+        return ExitCode.FAILED
     except KeyboardInterrupt:
         print("\npmeds-ros run: interrupted; nodes stopped, the bag holds what was recorded")
-        return 130
+        return ExitCode.INTERRUPTED
     print(f"bag: {report.bag} (domain {report.domain_id}, {report.wall_time:.1f} s wall)")
     print(summary(report))
     return 0

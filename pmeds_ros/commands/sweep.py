@@ -18,6 +18,7 @@ from pmeds_ros.analysis.sweep_figures import all_figures
 from pmeds_ros.analysis.tables import write_tables
 from pmeds_ros.bagio import read_messages
 from pmeds_ros.config import CONFIG_DIR, validate
+from pmeds_ros.interface.exit_codes import ExitCode
 from pmeds_ros.interface.topics import RUN_CONFIG
 from pmeds_ros.physics.scenario import Scenario
 
@@ -72,7 +73,7 @@ def execute(args: argparse.Namespace) -> int:
             ran, skipped = execute_sweep(runs, bag_dir, args.workers, progress)
         except RuntimeError as exc:
             print(f"pmeds-ros sweep: {exc}")
-            return 1
+            return ExitCode.FAILED
     wall = time.perf_counter() - started
     rows = collect(runs, bag_dir)
     out.mkdir(parents=True, exist_ok=True)

@@ -17,6 +17,7 @@ from typing import Any
 
 import yaml
 
+from pmeds_ros.interface.exit_codes import ExitCode
 from pmeds_ros.interface.topics import VEHICLE_STATE
 
 HELP = "watch a running rig: list topics, echo messages as YAML, measure rates (like ros2 topic)"
@@ -97,7 +98,7 @@ def execute(args: argparse.Namespace) -> int:
             return 0
         if args.topic not in types:
             print(f"pmeds-ros topic: {args.topic} not seen within {args.timeout:g} s", file=sys.stderr)
-            return 1
+            return ExitCode.FAILED
         cls = message_class(types[args.topic][0])
         # transient local where the publisher offers it, so late joiners get latched values
         offered = node.get_publishers_info_by_topic(args.topic)
