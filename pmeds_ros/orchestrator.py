@@ -87,6 +87,12 @@ class RunOptions:
     stall_timeout: float = 30.0  # s wall without progress before the run is stopped as hung
 
 
+def run_files(bag: Path) -> Path:
+    """The folder beside a bag with what produced it: the resolved scenario the nodes ran
+    (scenario.yaml) and each node's log (<node>.log)."""
+    return bag.with_name(bag.name + ".run")
+
+
 @dataclass
 class RunReport:
     bag: Path
@@ -100,22 +106,24 @@ def run(scenario: Scenario, resolved: dict[str, Any], options: RunOptions) -> Ru
     load_tables(scenario.electromagnetics)  # build the cache once here, not in every node
     name = options.name or f"{scenario.run.name}-{datetime.now().strftime('%Y%m%d-%H%M%S')}"
     bag = options.bag_dir / name
-    if bag.exists():
-        raise RunError(f"bag folder {bag} exists already; choose another --name")
+    run_dir = run_files(bag)
+    for folder in (bag, run_dir):
+        if folder.exists():
+            raise RunError(f"{folder} exists already; choose another --name")
     options.bag_dir.mkdir(parents=True, exist_ok=True)
-    with domain_lock(options.domain_id) as domain, tempfile.TemporaryDirectory(prefix="pmeds-run-") as tmp:
+    with domain_lock(options.domain_id) as domain:
         if not options.quiet:
             print(
                 f"ROS_DOMAIN_ID={domain}, discovery {options.discovery_range}; watch with: "
                 f"pmeds-ros topic echo --domain-id {domain} {VEHICLE_STATE.path}",
                 flush=True,
             )
-        run_dir = Path(tmp)
+        run_dir.mkdir()
         scenario_file = run_dir / "scenario.yaml"
         scenario_file.write_text(yaml.safe_dump(resolved, sort_keys=False))
         env = node_environment(domain, options.discovery_range)
         params = {
-            "scenario": str(scenario_file),
+            "scenario": str(scenario_file.resolve()),
             "expected_subscribers": "2",  # the consumer and the recorder
         }
         extra = {
@@ -166,7 +174,7 @@ def _start(name: str, params: dict[str, str], env: dict[str, str], run_dir: Path
     process = subprocess.Popen(
         args,
         stdout=subprocess.PIPE,
-        stderr=log.open("w"),
+        stderr=log.open("a"),  # append: the stdout reader adds the node's other output
         stdin=subprocess.DEVNULL,
         text=True,
         env=env,
@@ -192,14 +200,19 @@ def _named(nodes: list[NodeProcess], name: str) -> NodeProcess:
 def _read_stdout(node: NodeProcess, stream: IO[str] | None) -> None:
     if stream is None:
         return
-    for line in stream:
-        report = status.parse(line)
-        if isinstance(report, status.Ready):
-            node.ready.set()
-        elif isinstance(report, status.Progress):
-            node.progress.append(report)
-        elif isinstance(report, status.Waiting):
-            node.waiting = report
+    with node.log.open("a") as log:
+        for line in stream:
+            report = status.parse(line)
+            if isinstance(report, status.Ready):
+                node.ready.set()
+            elif isinstance(report, status.Progress):
+                node.progress.append(report)
+            elif isinstance(report, status.Waiting):
+                node.waiting = report
+                log.write(line)
+            else:
+                log.write(line)
+                log.flush()
 
 
 def _tail(node: NodeProcess, lines: int = 12) -> str:
@@ -214,7 +227,8 @@ def _failed(node: NodeProcess) -> str:
     code = node.process.returncode
     how = f"signal {-code}" if code is not None and code < 0 else f"exit status {code}"
     tail = _tail(node)
-    return f"node {node.name} stopped with {how}" + (f"; its log ends:\n{tail}" if tail else "")
+    text = f"node {node.name} stopped with {how}" + (f"; its log ends:\n{tail}" if tail else "")
+    return text + f"\n  (whole log: {node.log})"
 
 
 def _wait_ready(nodes: list[NodeProcess], timeout: float) -> None:

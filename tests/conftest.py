@@ -1,10 +1,17 @@
-"""Shared fixtures. Every test that starts ROS nodes sets its own discovery range and domain."""
+"""Shared fixtures and helpers. Every test that starts ROS nodes runs them with LOCALHOST
+discovery and a ROS domain of their own (held by the run's orchestrator)."""
 
 from __future__ import annotations
 
 import dataclasses
 import os
+import signal
+import subprocess
+import sys
+from collections import defaultdict
 from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
 
 # the nodes run single-threaded BLAS (orchestrator); so does the monolithic reference here,
 # so that both add up in the same order and agree bit for bit. Set before numpy loads.
@@ -19,12 +26,12 @@ from pmeds_ros.physics.electromagnetics.model import Electromagnetics
 
 
 @pytest.fixture(scope="session", autouse=True)
-def _isolated(tmp_path_factory: pytest.TempPathFactory) -> Iterator[None]:
-    """Loopback discovery for every ROS process, and one force-table cache for the session
-    (built once, about a minute); tests of the cache itself use folders of their own."""
-    saved = {k: os.environ.get(k) for k in ("ROS_AUTOMATIC_DISCOVERY_RANGE", "PMEDS_ROS_CACHE_DIR")}
+def _isolated() -> Iterator[None]:
+    """Loopback discovery for every ROS process. Force tables come from the user's cache
+    (built once, about a minute; keyed by the parameters and the electromagnetics code, so
+    never stale); tests of the cache itself use folders of their own."""
+    saved = {k: os.environ.get(k) for k in ("ROS_AUTOMATIC_DISCOVERY_RANGE",)}
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-    os.environ["PMEDS_ROS_CACHE_DIR"] = str(tmp_path_factory.mktemp("force-tables"))
     yield
     for key, value in saved.items():
         if value is None:
@@ -50,3 +57,58 @@ def track(model: Electromagnetics) -> Plate:
 
 def replace_array(array: HalbachArray, **changes: object) -> HalbachArray:
     return dataclasses.replace(array, **changes)  # type: ignore[arg-type]
+
+
+# ---- the rig as a user runs it: CLI processes, their ROS domain, their bags ------------
+
+
+def cli(*args: str, timeout: float = 600) -> subprocess.CompletedProcess[str]:
+    """`pmeds-ros ARGS` in a process of its own, to completion."""
+    return subprocess.run(
+        [sys.executable, "-m", "pmeds_ros.cli", *args], capture_output=True, text=True, timeout=timeout, check=False
+    )
+
+
+def popen_cli(*args: str) -> subprocess.Popen[str]:
+    """`pmeds-ros ARGS` started in a process of its own (stdout and stderr piped)."""
+    return subprocess.Popen(
+        [sys.executable, "-m", "pmeds_ros.cli", *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+    )
+
+
+def start_run(*args: str) -> tuple[subprocess.Popen[str], int]:
+    """`pmeds-ros run ARGS` started, and the ROS domain its orchestrator chose and holds for
+    it (read from its first lines), so that no other run can take that domain meanwhile."""
+    assert "--quiet" not in args and "--domain-id" not in args
+    run = popen_cli("run", *args)
+    assert run.stdout is not None
+    for _ in range(5):
+        line = run.stdout.readline()
+        if "ROS_DOMAIN_ID=" in line:
+            return run, int(line.split("ROS_DOMAIN_ID=")[1].split(",")[0])
+    run.kill()
+    out, err = run.communicate()
+    raise AssertionError(f"the run printed no ROS_DOMAIN_ID line:\n{out}\n{err}")
+
+
+def stop(process: subprocess.Popen[str], timeout: float = 120.0) -> tuple[str, str]:
+    """SIGINT `process` and collect its output; fail (naming what it printed) if it does not stop."""
+    process.send_signal(signal.SIGINT)
+    try:
+        return process.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        process.kill()
+        out, err = process.communicate()
+        pytest.fail(
+            f"the process did not stop within {timeout:g} s of SIGINT; it printed:\n{out[-2000:]}\n{err[-2000:]}"
+        )
+
+
+def by_topic(bag: Path, topics: list[str] | None = None) -> dict[str, list[Any]]:
+    """A bag's messages, deserialised, per topic in log-time order."""
+    from pmeds_ros.bagio import read_messages
+
+    messages: dict[str, list[Any]] = defaultdict(list)
+    for topic, _, msg in read_messages(bag, topics):
+        messages[topic].append(msg)
+    return messages

@@ -17,14 +17,11 @@ from pmeds_ros.analysis.run_data import compare, load_run, offline_metrics
 from pmeds_ros.config import CONFIG_DIR
 from pmeds_ros.interface.topics import TOPICS
 from pmeds_ros.orchestrator import domain_lock
+from tests.conftest import cli
+
+pytestmark = pytest.mark.graph  # real node processes: the slow tier
 
 CAR = CONFIG_DIR / "vehicle.yaml"
-
-
-def cli(*args: str, timeout: float = 600) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(
-        [sys.executable, "-m", "pmeds_ros.cli", *args], capture_output=True, text=True, timeout=timeout, check=False
-    )
 
 
 @pytest.fixture(scope="module")

@@ -3,13 +3,12 @@ one line naming the file (or the command line), the key and what was expected.""
 
 from __future__ import annotations
 
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 
 from pmeds_ros.config import CONFIG_DIR, DEFAULT_SCENARIO, ConfigError, load_scenario
+from tests.conftest import cli
 
 CAR = CONFIG_DIR / "vehicle.yaml"
 UNIT = DEFAULT_SCENARIO
@@ -108,13 +107,7 @@ def test_a_missing_scenario_file_is_named(tmp_path: Path) -> None:
 
 @pytest.mark.parametrize("overrides", [["run.speed=200"], ["vehicle.damped=maybe"], ["track.vertical=bumpy"]])
 def test_the_cli_starts_nothing_on_bad_configuration(tmp_path: Path, overrides: list[str]) -> None:
-    result = subprocess.run(
-        [sys.executable, "-m", "pmeds_ros.cli", "run", *overrides, "--bag-dir", str(tmp_path / "bags")],
-        capture_output=True,
-        text=True,
-        timeout=120,
-        check=False,
-    )
+    result = cli("run", *overrides, "--bag-dir", str(tmp_path / "bags"))
     assert result.returncode == 2
     lines = result.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("pmeds-ros: configuration error: "), result.stderr

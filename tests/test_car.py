@@ -4,8 +4,6 @@ calculations from Table 5, the coupling interval, and the damped versus original
 from __future__ import annotations
 
 import dataclasses
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -19,6 +17,7 @@ from pmeds_ros.physics.simulation.monolithic import build_vehicle, simulate
 from pmeds_ros.physics.vehicles.car import CarSpec
 from pmeds_ros.physics.vehicles.linear_model import LinearModel, linearise, modes
 from pmeds_ros.physics.vehicles.vehicle import Vehicle
+from tests.conftest import cli
 
 CAR = CONFIG_DIR / "vehicle.yaml"
 
@@ -161,13 +160,7 @@ def test_damping_plates_calm_the_bogies(scenario: Scenario, tables: ForceTables)
 
 
 def test_modes_command_prints_the_body_modes() -> None:
-    result = subprocess.run(
-        [sys.executable, "-m", "pmeds_ros.cli", "modes", str(CAR), "--speed", "80"],
-        capture_output=True,
-        text=True,
-        timeout=300,
-        check=False,
-    )
+    result = cli("modes", str(CAR), "--speed", "80")
     assert result.returncode == 0, result.stderr
     for motion in ("body_heave", "body_pitch", "body_roll", "bogie", "_heave"):
         assert motion in result.stdout

@@ -4,15 +4,12 @@ from __future__ import annotations
 
 import csv
 import itertools
-import os
-import subprocess
-import sys
 from pathlib import Path
 
 from pmeds_ros.physics.constants import STANDARD_GRAVITY
 from pmeds_ros.physics.electromagnetics.levitation import track_forces
 from pmeds_ros.physics.electromagnetics.model import Electromagnetics
-from tests.conftest import replace_array
+from tests.conftest import cli, replace_array
 
 
 def test_default_block_count_is_the_smallest_meeting_the_design_load(model: Electromagnetics) -> None:
@@ -26,14 +23,7 @@ def test_default_block_count_is_the_smallest_meeting_the_design_load(model: Elec
 
 def test_design_command_writes_plots_tables_and_summary(tmp_path: Path) -> None:
     out = tmp_path / "design"
-    result = subprocess.run(
-        [sys.executable, "-m", "pmeds_ros.cli", "design", "--only", "blocks", "--out", str(out), "--quiet"],
-        capture_output=True,
-        text=True,
-        timeout=600,
-        env={**os.environ},
-        check=False,
-    )
+    result = cli("design", "--only", "blocks", "--out", str(out), "--quiet")
     assert result.returncode == 0, result.stderr
     assert "smallest block count reaching 2000 kg" in result.stdout
     assert "small-speed damping coefficient" in result.stdout
@@ -49,13 +39,7 @@ def test_design_command_writes_plots_tables_and_summary(tmp_path: Path) -> None:
 def test_bad_config_is_one_clear_error_and_exit_2(tmp_path: Path) -> None:
     bad = tmp_path / "em.yaml"
     bad.write_text("array: {n_blocks: 6}\n")
-    result = subprocess.run(
-        [sys.executable, "-m", "pmeds_ros.cli", "design", "--config", str(bad), "--out", str(tmp_path / "o")],
-        capture_output=True,
-        text=True,
-        timeout=120,
-        check=False,
-    )
+    result = cli("design", "--config", str(bad), "--out", str(tmp_path / "o"))
     assert result.returncode == 2
     assert f"{bad}: array.block_length: Field required" in result.stderr
     assert not (tmp_path / "o").exists()

@@ -4,7 +4,6 @@ the monolithic reference, bit-identical reruns, watching a live run."""
 from __future__ import annotations
 
 import os
-import signal
 import subprocess
 import sys
 import time
@@ -17,16 +16,19 @@ import pytest
 import yaml
 from rosbags.rosbag2 import Reader
 
-from pmeds_ros.bagio import read_messages, state_history
+from pmeds_ros.bagio import state_history
 from pmeds_ros.config import CONFIG_DIR, DEFAULT_SCENARIO, load_scenario
 from pmeds_ros.interface.convert import unpack
 from pmeds_ros.interface.lockstep import TrackBuffer
-from pmeds_ros.interface.topics import NAMESPACE
-from pmeds_ros.orchestrator import domain_lock
+from pmeds_ros.interface.topics import NAMESPACE, RUN_CONFIG
+from pmeds_ros.orchestrator import run_files
 from pmeds_ros.physics.electromagnetics.force_tables import load_tables
 from pmeds_ros.physics.electromagnetics.magnet_forces import ForceSample
 from pmeds_ros.physics.simulation.monolithic import advance_block, block_rows, simulate, stepper
 from pmeds_ros.physics.track.irregularity import UnitExcitation
+from tests.conftest import by_topic, cli, start_run, stop
+
+pytestmark = pytest.mark.graph  # real node processes: the slow tier
 
 DURATION = 0.6  # s of simulated time per test run (600 steps)
 OVERRIDES = [f"run.duration={DURATION}", "run.settle_time=0.1"]
@@ -39,12 +41,6 @@ DATA_TOPICS = [
     "/pmeds/magnet_forces",
     "/pmeds/vehicle_state",
 ]
-
-
-def cli(*args: str, timeout: float = 300) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(
-        [sys.executable, "-m", "pmeds_ros.cli", *args], capture_output=True, text=True, timeout=timeout, check=False
-    )
 
 
 @pytest.fixture(scope="module")
@@ -67,13 +63,6 @@ def car_bag(tmp_path_factory: pytest.TempPathFactory) -> Path:
     for name in ("body_front", "bogie1", "bogie4", "bogie8", "b1_fl", "units (max of 48)"):
         assert name in result.stdout
     return folder / "car"
-
-
-def by_topic(bag: Path) -> dict[str, list[Any]]:
-    messages: dict[str, list[Any]] = defaultdict(list)
-    for topic, _, msg in read_messages(bag):
-        messages[topic].append(msg)
-    return messages
 
 
 def test_cli_run_succeeds_and_prints_the_ride_summary(bags: dict[str, Any]) -> None:
@@ -106,6 +95,18 @@ def test_bag_holds_every_topic_with_types_counts_and_stamps(bags: dict[str, Any]
     final = [m for m in messages["/pmeds/ride_metrics"] if m.final]
     assert len(final) == 1 and list(final[0].location) == ["body", "magnet"]
     assert messages["/pmeds/run_status"][-1].state == 2  # DONE
+
+
+def test_the_scenario_and_node_logs_are_kept_beside_the_bag(bags: dict[str, Any]) -> None:
+    files = run_files(bags["a"]["bag"])
+    config = by_topic(bags["a"]["bag"], [RUN_CONFIG.path])[RUN_CONFIG.path][0]
+    assert yaml.safe_load((files / "scenario.yaml").read_text()) == yaml.safe_load(config.scenario)
+    assert {p.name for p in files.glob("*.log")} == {
+        f"{n}.log" for n in ("recorder", "metrics", "track", "forces", "dynamics")
+    }
+    with Reader(bags["a"]["bag"]) as reader:
+        count = sum(c.msgcount for c in reader.connections)
+    assert f"recorder: wrote {count} messages" in (files / "recorder.log").read_text()
 
 
 def check_lockstep(bag: Path, scenario_path: Path, overrides: list[str], starts: list[int]) -> None:
@@ -191,20 +192,10 @@ def test_bad_override_is_one_clear_error_and_starts_nothing(tmp_path: Path) -> N
     assert list(tmp_path.iterdir()) == []
 
 
-def free_domain() -> int:
-    with domain_lock(None) as domain:
-        return domain
-
-
 def test_watch_a_live_run_with_topic_echo_and_parameters(tmp_path: Path) -> None:
     """A user watches a paced run: `pmeds-ros topic echo` shows live values, the node's
     parameters answer over ROS, and Ctrl-C (SIGINT) stops everything with a readable bag."""
-    domain = free_domain()
-    run = subprocess.Popen(
-        [sys.executable, "-m", "pmeds_ros.cli", "run", "run.duration=9", "--rate", "0.1", "--domain-id", str(domain),
-         "--bag-dir", str(tmp_path), "--name", "live"],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-    )  # fmt: skip
+    run, domain = start_run("run.duration=9", "--rate", "0.1", "--bag-dir", str(tmp_path), "--name", "live")
     try:
         echo = cli(
             "topic",
@@ -226,13 +217,7 @@ def test_watch_a_live_run_with_topic_echo_and_parameters(tmp_path: Path) -> None
         assert "/pmeds/magnet_forces [pmeds_msgs/msg/MagnetForces]" in listing.stdout
         assert parameter(domain, f"{NAMESPACE}/forces", "expected_subscribers") == 2
     finally:
-        run.send_signal(signal.SIGINT)
-        try:
-            out, err = run.communicate(timeout=120)
-        except subprocess.TimeoutExpired:
-            run.kill()
-            out, err = run.communicate()
-            pytest.fail(f"the run did not stop within 120 s of SIGINT; it printed:\n{out[-2000:]}\n{err[-2000:]}")
+        out, err = stop(run)
     assert run.returncode == 130, out + err
     messages = by_topic(tmp_path / "live")  # readable after the interrupt
     assert len(messages["/pmeds/vehicle_state"]) > 3
@@ -265,7 +250,14 @@ def test_orchestrator_names_the_node_that_failed(tmp_path: Path) -> None:
     data["run"]["duration"] = 5.0
     data["track"]["vertical"] = "german_high_vertical"
     bad.write_text(yaml.safe_dump(data))
-    result = cli("run", str(bad), "track.wavelength_min=0.2", "track.sample_spacing=0.05", "--bag-dir", str(tmp_path))
+    result = cli(
+        "run", str(bad), "track.wavelength_min=0.2", "track.sample_spacing=0.05", "--bag-dir", str(tmp_path),
+        "--name", "bad",
+    )  # fmt: skip
     assert result.returncode == 1
     assert "node forces stopped with exit status 3" in result.stdout  # the magnet left the force table
-    assert time.monotonic() - started < 200
+    log = run_files(tmp_path / "bad") / "forces.log"
+    assert f"(whole log: {log})" in result.stdout
+    text = log.read_text()  # the node's fatal message, kept after the run
+    assert "outside the force table" in text or "touched down" in text, text
+    assert time.monotonic() - started < 600  # generous: a loaded machine

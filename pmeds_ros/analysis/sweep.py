@@ -15,7 +15,7 @@ from annotated_types import Gt, MinLen
 
 from pmeds_ros.bagio import bag_complete, final_metrics
 from pmeds_ros.config import apply_override, load_scenario, read_yaml, validate
-from pmeds_ros.orchestrator import RunOptions
+from pmeds_ros.orchestrator import RunOptions, run_files
 from pmeds_ros.orchestrator import run as run_graph
 
 Design = Literal["damped", "undamped"]
@@ -80,8 +80,9 @@ def run_one(run: SweepRun, bag_dir: Path) -> tuple[str, float]:
     """Run one combination through the graph (in a worker process); (name, wall s)."""
     scenario, resolved = load_scenario(run.scenario, list(run.overrides))
     partial = bag_dir / run.name
-    if partial.exists():  # an earlier, unfinished attempt
-        shutil.rmtree(partial)
+    for folder in (partial, run_files(partial)):
+        if folder.exists():  # an earlier, unfinished attempt
+            shutil.rmtree(folder)
     report = run_graph(scenario, resolved, RunOptions(bag_dir=bag_dir, name=run.name, quiet=True))
     return run.name, report.wall_time
 
