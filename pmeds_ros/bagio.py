@@ -10,6 +10,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import yaml
 from rosbags.rosbag2 import Reader, ReaderError
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 from rosbags.typesys.store import Typestore
@@ -82,13 +83,30 @@ def final_metrics(bag: Path) -> dict[str, dict[str, float]]:
     return out
 
 
-def bag_complete(bag: Path) -> bool:
-    """True for a bag that was closed (metadata written) and holds a finished run: the
-    final ride metrics and the DONE status."""
-    if not (bag / "metadata.yaml").is_file():
-        return False
+COMPLETE_KEY = "pmeds_ros.complete"  # custom_data in metadata.yaml: "true" or "false", set by the recorder
+PROBLEM_KEY = "pmeds_ros.problem"  # custom_data: why the bag is incomplete
+
+
+def bag_problem(bag: Path) -> str | None:
+    """None for a complete bag: closed, marked complete by the recorder (every step of
+    every per-block topic, checked for continuity as it was recorded), with the DONE status
+    and the final ride metrics. Otherwise what is wrong with it, in one line."""
+    metadata = bag / "metadata.yaml"
+    if not metadata.is_file():
+        return f"{bag}: no metadata.yaml (not a bag, or its recorder did not close it)"
     try:
+        info = yaml.safe_load(metadata.read_text())["rosbag2_bagfile_information"]
+        custom = info.get("custom_data") or {}
+        if custom.get(COMPLETE_KEY) != "true":
+            return f"{bag}: incomplete: {custom.get(PROBLEM_KEY, 'not marked complete by the recorder')}"
         done = any(m.state == 2 for _, _, m in read_messages(bag, [RUN_STATUS.path]))  # RunStatus.DONE
-        return done and bool(final_metrics(bag))
-    except (OSError, ValueError, KeyError, ReaderError):  # an unreadable bag is not complete
-        return False
+        if not done or not final_metrics(bag):
+            return f"{bag}: no DONE status or no final ride metrics"
+    except (OSError, ValueError, KeyError, TypeError, yaml.YAMLError, ReaderError) as exc:
+        return f"{bag}: unreadable: {exc}".replace("\n", " ")
+    return None
+
+
+def bag_complete(bag: Path) -> bool:
+    """True for a complete bag (see `bag_problem`)."""
+    return bag_problem(bag) is None

@@ -85,6 +85,9 @@ class RunOptions:
     quiet: bool = False
     skyhook_gain: float | None = None  # N s/m: start the example controller node with the run
     stall_timeout: float = 30.0  # s wall without progress before the run is stopped as hung
+    # the dynamics waits for the metrics node and the recorder (topics.CREDIT_BLOCKS); off
+    # only to measure what it costs: a consumer that then falls behind fails the run
+    flow_control: bool = True
 
 
 def run_files(bag: Path) -> Path:
@@ -128,7 +131,12 @@ def run(scenario: Scenario, resolved: dict[str, Any], options: RunOptions) -> Ru
         }
         extra = {
             "recorder": {"bag": str(bag.resolve())},
-            "dynamics": {"autostart": "false", "rate": repr(float(options.rate)), "run_name": name},
+            "dynamics": {
+                "autostart": "false",
+                "rate": repr(float(options.rate)),
+                "run_name": name,
+                "consumers": "metrics,recorder" if options.flow_control else "''",  # YAML: an empty string
+            },
         }
         if options.skyhook_gain is not None:
             extra["controller"] = {"gain": repr(float(options.skyhook_gain))}
@@ -139,7 +147,7 @@ def run(scenario: Scenario, resolved: dict[str, Any], options: RunOptions) -> Ru
             _wait_ready(nodes, options.ready_timeout)
             _named(nodes, "dynamics").process.send_signal(signal.SIGUSR1)
             _watch(nodes, scenario, options)
-            _wait_exit(_named(nodes, "recorder"), 30.0, "the recorder did not finish writing the bag")
+            _wait_recorder(nodes, 30.0)
         except BaseException:
             _stop(nodes)
             raise
@@ -288,13 +296,26 @@ def _stalled(dynamics: NodeProcess, timeout: float) -> str:
     return text + "; every node was stopped"
 
 
-def _wait_exit(node: NodeProcess, timeout: float, message: str) -> None:
-    try:
-        node.process.wait(timeout)
-    except subprocess.TimeoutExpired:
-        raise RunError(f"{message} within {timeout:g} s") from None
-    if node.process.returncode != 0:
-        raise RunError(_failed(node))
+def _wait_recorder(nodes: list[NodeProcess], timeout: float) -> None:
+    """After the dynamics finished: wait until the recorder has every step and closed the
+    bag, while watching the other nodes; name what the bag lacks if it does not finish."""
+    recorder = _named(nodes, "recorder")
+    deadline = time.monotonic() + timeout
+    while recorder.process.poll() is None:
+        for node in nodes:
+            if node is not recorder and node.process.poll() not in (None, ExitCode.OK):
+                raise RunError(_failed(node))
+        if time.monotonic() > deadline:
+            _stop(nodes)  # the recorder closes the bag and says what it lacks
+            said = [line for line in _tail(recorder, 3).splitlines() if "bag incomplete" in line]
+            said += [line for n in nodes for line in _tail(n, 5).splitlines() if "[ERROR]" in line or "[FATAL]" in line]
+            raise RunError(
+                f"the recorder did not finish writing the bag within {timeout:g} s after the last step"
+                + "".join(f"\n{line}" for line in said)
+            )
+        time.sleep(0.05)
+    if recorder.process.returncode != ExitCode.OK:
+        raise RunError(_failed(recorder))
 
 
 def _stop(nodes: list[NodeProcess]) -> None:

@@ -8,6 +8,7 @@ import os
 import signal
 import subprocess
 import sys
+import time
 from collections import defaultdict
 from collections.abc import Iterator
 from pathlib import Path
@@ -112,3 +113,60 @@ def by_topic(bag: Path, topics: list[str] | None = None) -> dict[str, list[Any]]
     for topic, _, msg in read_messages(bag, topics):
         messages[topic].append(msg)
     return messages
+
+
+def node_pids(domain: int, module_prefix: str) -> list[int]:
+    """PIDs of the run's node processes in `domain` whose module starts with the prefix."""
+    found = []
+    for entry in os.listdir("/proc"):
+        if not entry.isdigit():
+            continue
+        try:
+            cmdline = Path(f"/proc/{entry}/cmdline").read_bytes().split(b"\0")
+            environ = Path(f"/proc/{entry}/environ").read_bytes().split(b"\0")
+            state = Path(f"/proc/{entry}/stat").read_text().rsplit(")", 1)[1].split()[0]
+        except OSError:
+            continue
+        if state == "Z":  # exited, not yet reaped
+            continue
+        modules = [a for a in cmdline if a.startswith(module_prefix.encode())]
+        if modules and f"ROS_DOMAIN_ID={domain}".encode() in environ:
+            found.append(int(entry))
+    return found
+
+
+def node_pid(domain: int, module: str) -> int:
+    pids = node_pids(domain, module)
+    assert len(pids) == 1, f"{module} in domain {domain}: {pids}"
+    return pids[0]
+
+
+def wait_for_step(domain: int, run: subprocess.Popen[str], step: int, timeout: float = 120.0) -> None:
+    """Wait until the run in `domain` reports `step` on /pmeds/run_status (a ROS probe)."""
+    import rclpy
+    from pmeds_msgs.msg import RunStatus
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.node import Node
+
+    from pmeds_ros.interface.topics import DATA
+    from pmeds_ros.nodes.base import qos_profile
+
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=domain)
+    node = Node("progress_probe", context=context)
+    seen = [0]
+    node.create_subscription(
+        RunStatus, "/pmeds/run_status", lambda m: seen.__setitem__(0, max(seen[0], m.step)), qos_profile(DATA)
+    )
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    try:
+        deadline = time.monotonic() + timeout
+        while seen[0] < step:
+            assert run.poll() is None, "the run ended early"
+            assert time.monotonic() < deadline, f"the run did not reach step {step}"
+            executor.spin_once(timeout_sec=0.1)
+    finally:
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.shutdown(context=context)

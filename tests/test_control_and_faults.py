@@ -21,7 +21,7 @@ from pmeds_ros.config import DEFAULT_SCENARIO, load_scenario
 from pmeds_ros.physics.control import skyhook
 from pmeds_ros.physics.electromagnetics.force_tables import load_tables
 from pmeds_ros.physics.simulation.monolithic import simulate
-from tests.conftest import cli, start_run
+from tests.conftest import cli, node_pid, node_pids, start_run, wait_for_step
 
 pytestmark = pytest.mark.graph  # real node processes: the slow tier
 
@@ -113,63 +113,6 @@ def test_a_late_command_stops_the_lockstep_run_with_a_clear_error(tmp_path: Path
     assert "no valid /pmeds/control_command for step 50 within run.command_timeout (2 s)" in result.stdout
     assert time.monotonic() - started < 300  # the 2 s timeout, and the start, on a loaded machine
     assert len(states(tmp_path / "late")) == 50  # the bag holds every step before the fault
-
-
-def node_pids(domain: int, module_prefix: str) -> list[int]:
-    """PIDs of the run's node processes in `domain` whose module starts with the prefix."""
-    found = []
-    for entry in os.listdir("/proc"):
-        if not entry.isdigit():
-            continue
-        try:
-            cmdline = Path(f"/proc/{entry}/cmdline").read_bytes().split(b"\0")
-            environ = Path(f"/proc/{entry}/environ").read_bytes().split(b"\0")
-            state = Path(f"/proc/{entry}/stat").read_text().rsplit(")", 1)[1].split()[0]
-        except OSError:
-            continue
-        if state == "Z":  # exited, not yet reaped
-            continue
-        modules = [a for a in cmdline if a.startswith(module_prefix.encode())]
-        if modules and f"ROS_DOMAIN_ID={domain}".encode() in environ:
-            found.append(int(entry))
-    return found
-
-
-def node_pid(domain: int, module: str) -> int:
-    pids = node_pids(domain, module)
-    assert len(pids) == 1, f"{module} in domain {domain}: {pids}"
-    return pids[0]
-
-
-def wait_for_step(domain: int, run: subprocess.Popen[str], step: int, timeout: float = 120.0) -> None:
-    """Wait until the run in `domain` reports `step` on /pmeds/run_status (a ROS probe)."""
-    import rclpy
-    from pmeds_msgs.msg import RunStatus
-    from rclpy.executors import SingleThreadedExecutor
-    from rclpy.node import Node
-
-    from pmeds_ros.interface.topics import DATA
-    from pmeds_ros.nodes.base import qos_profile
-
-    context = rclpy.Context()
-    rclpy.init(context=context, domain_id=domain)
-    node = Node("progress_probe", context=context)
-    seen = [0]
-    node.create_subscription(
-        RunStatus, "/pmeds/run_status", lambda m: seen.__setitem__(0, max(seen[0], m.step)), qos_profile(DATA)
-    )
-    executor = SingleThreadedExecutor(context=context)
-    executor.add_node(node)
-    try:
-        deadline = time.monotonic() + timeout
-        while seen[0] < step:
-            assert run.poll() is None, "the run ended early"
-            assert time.monotonic() < deadline, f"the run did not reach step {step}"
-            executor.spin_once(timeout_sec=0.1)
-    finally:
-        executor.shutdown()
-        node.destroy_node()
-        rclpy.shutdown(context=context)
 
 
 @pytest.mark.parametrize(

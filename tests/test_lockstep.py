@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from pmeds_ros.interface.lockstep import REPORT_AFTER, CommandTimeoutError, Lockstep, TrackBuffer
-from pmeds_ros.interface.topics import CONTROL_COMMAND, MAGNET_FORCES, TRACK_EXCITATION
+from pmeds_ros.interface.topics import CONSUMER_PROGRESS, CONTROL_COMMAND, MAGNET_FORCES, TRACK_EXCITATION
 from pmeds_ros.physics.control import CommandRejectedError
 from pmeds_ros.physics.electromagnetics.magnet_forces import ForceSample
 from pmeds_ros.physics.track.irregularity import UnitExcitation
@@ -166,3 +166,25 @@ def test_track_buffer_drops_chunks_behind_and_needs_one_chunk_per_request() -> N
     assert 0 not in buffer.chunks  # ended before step 11
     assert buffer.rows(15, 11) is None  # not inside one chunk
     assert buffer.rows(25, 1) is None
+
+
+def test_flow_control_holds_a_block_until_the_slowest_consumer_is_within_the_credit() -> None:
+    ls = Lockstep(n_steps=100, coupling_steps=10, n_units=N_UNITS, consumers=("metrics", "recorder"), credit=20)
+    ls.start()
+    ls.add_track(0, track(0, 101))
+    for k in (0, 10):  # at most `credit` steps ahead of consumers that have processed nothing (-1)
+        ls.add_forces(k, forces(0.0))
+        assert ls.take() is not None, k
+        ls.advance()
+    ls.add_forces(20, forces(0.0))
+    assert ls.missing() is CONSUMER_PROGRESS and ls.take() is None  # 20 - (-1) > 20
+    ls.add_progress("metrics", 19)
+    assert ls.missing() is CONSUMER_PROGRESS and ls.slowest() == ("recorder", -1)
+    ls.add_progress("someone_else", 99)  # not a consumer the run waits for
+    ls.add_progress("recorder", 0)
+    assert ls.missing() is None and ls.take() is not None  # 20 - 0 <= 20
+    ls.advance()
+    ls.add_forces(30, forces(0.0))
+    assert ls.missing() is CONSUMER_PROGRESS
+    ls.add_progress("recorder", -5)  # progress never goes back
+    assert ls.slowest() == ("recorder", 0)

@@ -76,6 +76,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="s of wall time without progress after which the run is stopped as hung, naming what the "
         "dynamics waits for (default: %(default)s)",
     )
+    parser.add_argument(
+        "--no-flow-control",
+        action="store_true",
+        help="do not hold the dynamics back for the metrics node and the recorder (only to measure what flow "
+        "control costs: a consumer that falls behind then loses messages, and the run fails saying so)",
+    )
     parser.add_argument("--quiet", action="store_true", help="no progress line")
 
 
@@ -114,6 +120,7 @@ def run_variant(args: argparse.Namespace, overrides: list[str], label: str) -> i
         quiet=args.quiet,
         skyhook_gain=args.start_skyhook,
         stall_timeout=args.stall_timeout,
+        flow_control=not args.no_flow_control,
     )
     if not args.quiet:
         run_ = scenario.run

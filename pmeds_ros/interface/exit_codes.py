@@ -11,4 +11,5 @@ class ExitCode(IntEnum):
     CONFIGURATION = 2  # a bad configuration or command line: nothing was started
     TOUCHDOWN = 3  # a magnet's gap closed, or the motion left the force tables
     COMMAND_TIMEOUT = 4  # lockstep: the controller's command came later than run.command_timeout
+    DATA_LOSS = 5  # a consumer (metrics, recorder) found a gap in the steps it received
     INTERRUPTED = 130  # SIGINT / Ctrl-C (128 + 2)

@@ -8,6 +8,11 @@ message covers them), and, with `controller="lockstep"`, a valid command for ste
 `take()` hands out the block once all are there; `advance()` moves to the next block.
 With `controller="latest"` the latest valid command is held (none before the first).
 
+Flow control: with `consumers` (the metrics node and the recorder) a block is integrated
+only while each consumer has reported processing every step up to `credit` steps before
+it (`add_progress`); a slow or paused consumer then holds the run back instead of losing
+messages.
+
 The dynamics node feeds messages in and integrates what `take()` returns; the tests drive
 the same class with plain arrays.
 """
@@ -20,7 +25,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Literal
 
-from pmeds_ros.interface.topics import CONTROL_COMMAND, MAGNET_FORCES, TRACK_EXCITATION, Topic
+from pmeds_ros.interface.topics import CONSUMER_PROGRESS, CONTROL_COMMAND, MAGNET_FORCES, TRACK_EXCITATION, Topic
 from pmeds_ros.physics.arrays import FloatArray
 from pmeds_ros.physics.control import CommandRejectedError, check_command
 from pmeds_ros.physics.electromagnetics.magnet_forces import ForceSample
@@ -95,6 +100,8 @@ class Lockstep:
         max_command: float = math.inf,
         command_timeout: float = 10.0,
         clock: Callable[[], float] = time.monotonic,
+        consumers: tuple[str, ...] = (),
+        credit: int = 0,
     ) -> None:
         self.n_steps, self.coupling_steps, self.n_units = n_steps, coupling_steps, n_units
         self.controller = controller
@@ -109,6 +116,8 @@ class Lockstep:
         self.latest: FloatArray | None = None  # latest mode: the last valid command
         self.waiting_since: float | None = None
         self.reported = -1  # the last step whose wait was reported
+        self.progress = dict.fromkeys(consumers, -1)  # consumer -> last step it has processed
+        self.credit = credit  # steps a block may be ahead of the slowest consumer
 
     # ---- inputs --------------------------------------------------------------------------
     def add_forces(self, step: int, forces: ForceSample) -> str | None:
@@ -118,6 +127,18 @@ class Lockstep:
             return f"ignoring forces for step {step} while at step {self.step}"
         self.forces = forces
         return None
+
+    def add_progress(self, consumer: str, step: int) -> None:
+        """A consumer has processed every step up to `step` (others than `consumers` are ignored)."""
+        if consumer in self.progress:
+            self.progress[consumer] = max(self.progress[consumer], step)
+
+    def slowest(self) -> tuple[str, int] | None:
+        """(consumer, step) of the consumer furthest behind, or None without consumers."""
+        if not self.progress:
+            return None
+        name = min(self.progress, key=lambda c: self.progress[c])
+        return name, self.progress[name]
 
     def add_track(self, step: int, rows: UnitExcitation) -> None:
         self.track.add(step, rows)
@@ -156,6 +177,9 @@ class Lockstep:
             return TRACK_EXCITATION
         if self.controller == "lockstep" and self.step not in self.commands:
             return CONTROL_COMMAND
+        slowest = self.slowest()
+        if slowest is not None and self.step - slowest[1] > self.credit:
+            return CONSUMER_PROGRESS
         return None
 
     def take(self) -> Block | None:

@@ -39,6 +39,7 @@ class Topic:
     rate: str  # how often, in simulated time
     publisher: str  # the node that publishes it (its orchestrator key)
     content: str  # what it carries, with units
+    recorded: bool = True  # written to the bag
 
     @property
     def path(self) -> str:
@@ -118,6 +119,22 @@ RUN_STATUS = Topic(
     "step, state (STARTING/RUNNING/DONE/FAILED), real-time factor, rejected commands",
 )
 
+CONSUMER_PROGRESS = Topic(
+    "consumer_progress",
+    "pmeds_msgs/msg/ConsumerProgress",
+    DATA,
+    "every PROGRESS_BLOCKS blocks",
+    "metrics and recorder",
+    "the last step a consumer has processed (flow control: the dynamics waits when it is CREDIT_BLOCKS behind)",
+    recorded=False,
+)
+# Flow control: the dynamics integrates a block only while the slowest consumer has
+# processed every step up to CREDIT_BLOCKS blocks before it, and consumers report every
+# PROGRESS_BLOCKS blocks. Then no topic has more than about CREDIT_BLOCKS messages in
+# flight, well inside DATA_DEPTH, so keep-last queues never overflow.
+CREDIT_BLOCKS = 200
+PROGRESS_BLOCKS = 50
+
 TOPICS: tuple[Topic, ...] = (
     CLOCK,
     UNIT_KINEMATICS,
@@ -128,7 +145,9 @@ TOPICS: tuple[Topic, ...] = (
     RIDE_METRICS,
     RUN_CONFIG,
     RUN_STATUS,
+    CONSUMER_PROGRESS,
 )
+RECORDED = tuple(t for t in TOPICS if t.recorded)
 BY_PATH = {t.path: t for t in TOPICS}
 # topics with one message per coupling step, stamped with that step
 PER_BLOCK = (CLOCK, UNIT_KINEMATICS, MAGNET_FORCES, VEHICLE_STATE)

@@ -25,7 +25,7 @@ from rclpy.timer import Timer
 
 from pmeds_ros.interface.exit_codes import ExitCode
 from pmeds_ros.interface.status import Ready, report
-from pmeds_ros.interface.topics import NAMESPACE, Qos, Topic
+from pmeds_ros.interface.topics import CONSUMER_PROGRESS, NAMESPACE, PROGRESS_BLOCKS, Qos, Topic
 
 
 def qos_profile(qos: Qos) -> QoSProfile:
@@ -140,3 +140,26 @@ class RigNode(Node):
                 self.report_ready()
 
         timer = self.steady_timer(0.02, check)
+
+
+class ProgressReporter:
+    """A consumer's progress reports (flow control): every PROGRESS_BLOCKS blocks, and
+    the run's last step."""
+
+    def __init__(self, node: RigNode, coupling_steps: int, n_steps: int, time_step_ns: int) -> None:
+        from pmeds_msgs.msg import ConsumerProgress
+
+        self.pub = node.advertise(CONSUMER_PROGRESS)
+        self.every = PROGRESS_BLOCKS * coupling_steps
+        self.n_steps, self.time_step_ns = n_steps, time_step_ns
+        self.next = self.every
+        self.msg = ConsumerProgress()
+        self.msg.consumer = node.get_name()
+
+    def processed(self, step: int) -> None:
+        """Every step up to `step` has been processed."""
+        if step >= self.next or step >= self.n_steps:
+            self.next = step + self.every
+            self.msg.header.stamp = stamp(step, self.time_step_ns)
+            self.msg.step = step
+            self.pub.publish(self.msg)

@@ -21,6 +21,7 @@ import numpy as np
 import rclpy
 import yaml
 from pmeds_msgs.msg import (
+    ConsumerProgress,
     ControlCommand,
     MagnetForces,
     RunConfig,
@@ -37,7 +38,9 @@ from pmeds_ros.interface.lockstep import CommandTimeoutError, Lockstep
 from pmeds_ros.interface.status import Progress, Waiting, report
 from pmeds_ros.interface.topics import (
     CLOCK,
+    CONSUMER_PROGRESS,
     CONTROL_COMMAND,
+    CREDIT_BLOCKS,
     MAGNET_FORCES,
     RUN_CONFIG,
     RUN_STATUS,
@@ -65,13 +68,22 @@ class DynamicsNode(RigNode):
             self.parameter("autostart", True, "start stepping once connected (else on SIGUSR1)")
         )
         self.run_name = str(self.parameter("run_name", "run", "the run's name, in run_config"))
+        consumers = str(self.parameter("consumers", "", "comma-separated consumers to wait for (flow control)"))
+        self.consumers = tuple(c for c in consumers.split(",") if c)
         self.ctx = load_context(self.get_name(), self.scenario_path)
         run = self.ctx.scenario.run
         self.h, self.h_ns = run.time_step, self.ctx.time_step_ns
         self.vehicle = self.ctx.vehicle
         self.stepper = stepper(self.ctx.scenario, self.ctx.tables, self.vehicle)
         self.lockstep = Lockstep(
-            run.n_steps, run.coupling_steps, self.vehicle.n_units, run.controller, run.max_command, run.command_timeout
+            run.n_steps,
+            run.coupling_steps,
+            self.vehicle.n_units,
+            run.controller,
+            run.max_command,
+            run.command_timeout,
+            consumers=self.consumers,
+            credit=CREDIT_BLOCKS * run.coupling_steps,
         )
         self.x: FloatArray = np.zeros(2 * self.vehicle.n_dof)  # (q, qdot) at the current block's first step
         self.exit_code = int(ExitCode.OK)
@@ -90,6 +102,7 @@ class DynamicsNode(RigNode):
         self.sub_track = self.subscribe(TRACK_EXCITATION, self.on_track)
         if run.controller != "none":
             self.sub_command = self.subscribe(CONTROL_COMMAND, self.on_command)
+        self.sub_progress = self.subscribe(CONSUMER_PROGRESS, self.on_progress) if self.consumers else None
         self.watchdog = self.steady_timer(0.25, self.check_waiting)
         self.announced = False
         self.ready_timer = self.steady_timer(0.02, self.check_ready)
@@ -119,8 +132,13 @@ class DynamicsNode(RigNode):
     def check_ready(self) -> None:
         pubs = [self.pub_clock, self.pub_kin, self.pub_state]
         lockstep = self.lockstep.controller == "lockstep"
-        needed = self.data if lockstep else [self.sub_forces, self.sub_track]
-        if not self.announced and connected(pubs, needed, self.expected_subscribers) and self.controller_listens():
+        needed = [self.sub_forces, self.sub_track] + ([self.sub_command] if lockstep else [])
+        if (
+            not self.announced
+            and connected(pubs, needed, self.expected_subscribers)
+            and self.controller_listens()
+            and self.consumers_connected()
+        ):
             self.announced = True
             self.report_ready()
         if self.announced and self.start_requested:
@@ -137,6 +155,10 @@ class DynamicsNode(RigNode):
             return True
         listeners = max(self.pub_kin.get_subscription_count(), self.pub_state.get_subscription_count())
         return bool(listeners >= self.expected_subscribers + 1)
+
+    def consumers_connected(self) -> bool:
+        """Flow control: every consumer's progress reports can reach this node."""
+        return self.sub_progress is None or self.sub_progress.get_publisher_count() >= len(self.consumers)
 
     def publish_config(self) -> None:
         msg = RunConfig()
@@ -172,6 +194,10 @@ class DynamicsNode(RigNode):
             return
         self.try_block()
 
+    def on_progress(self, msg: ConsumerProgress) -> None:
+        self.lockstep.add_progress(str(msg.consumer), int(msg.step))
+        self.try_block()
+
     def check_waiting(self) -> None:
         """Report a block that waits too long; in lockstep, stop when the command is late."""
         try:
@@ -182,7 +208,11 @@ class DynamicsNode(RigNode):
             return
         if wait is not None:
             report(Waiting(wait.topic.path, wait.step, wait.seconds))
-            self.get_logger().warning(f"step {wait.step}: waiting for {wait.topic.path} for {wait.seconds:.1f} s")
+            what = wait.topic.path
+            slowest = self.lockstep.slowest()
+            if wait.topic is CONSUMER_PROGRESS and slowest is not None:
+                what += f" (flow control: {slowest[0]} has processed up to step {slowest[1]})"
+            self.get_logger().warning(f"step {wait.step}: waiting for {what} for {wait.seconds:.1f} s")
 
     # ---- stepping -----------------------------------------------------------------------
     def begin_block(self, k: int) -> None:

@@ -13,9 +13,11 @@ import sys
 import numpy as np
 from pmeds_msgs.msg import RideMetrics, VehicleState
 
+from pmeds_ros.interface.continuity import DataLossError, StepSequence
 from pmeds_ros.interface.convert import pack, values
+from pmeds_ros.interface.exit_codes import ExitCode
 from pmeds_ros.interface.topics import RIDE_METRICS, VEHICLE_STATE
-from pmeds_ros.nodes.base import RigNode
+from pmeds_ros.nodes.base import ProgressReporter, RigNode
 from pmeds_ros.nodes.context import load_context
 from pmeds_ros.nodes.runtime import run_node
 from pmeds_ros.physics.ride.metrics import METRIC_FIELDS, vehicle_metrics
@@ -39,11 +41,18 @@ class MetricsNode(RigNode):
         self.next_report = 0
         self.pub = self.advertise(RIDE_METRICS)
         self.sub = self.subscribe(VEHICLE_STATE, self.on_state)
+        self.sequence = StepSequence(VEHICLE_STATE.path)
+        self.progress = ProgressReporter(self, run.coupling_steps, run.n_steps, self.ctx.time_step_ns)
         minimum = max(0, self.expected_subscribers - 1)  # only the recorder
         self.ready_when_connected([self.pub], [self.sub], minimum)
 
     def on_state(self, msg: VehicleState) -> None:
         first, rows = int(msg.step), int(msg.rows)
+        try:
+            self.sequence.add(first, rows)
+        except DataLossError as exc:
+            self.get_logger().fatal(f"{exc}: the metrics would count the missing steps as zeros")
+            raise SystemExit(int(ExitCode.DATA_LOSS)) from exc
         k = first + rows - 1  # the block's last step
         n = self.position.shape[1]
         self.position[first : k + 1] = values(msg.position).reshape(rows, n)
@@ -53,6 +62,15 @@ class MetricsNode(RigNode):
         if final or (k >= self.next_report and k * self.h > self.settle + 0.5):
             self.next_report = k + self.every
             self.publish(msg, k, final)
+        self.progress.processed(k)
+
+    def on_exit(self, interrupted: bool) -> int:
+        last = self.sequence.next - 1
+        if last < self.n_steps:
+            self.get_logger().error(
+                f"stopped with {VEHICLE_STATE.path} received up to step {last} of {self.n_steps}: no final report"
+            )
+        return super().on_exit(interrupted)
 
     def publish(self, state: VehicleState, k: int, final: bool) -> None:
         metrics = vehicle_metrics(

@@ -1,10 +1,15 @@
-"""Bag recorder node: writes every topic of the table (interface.topics) to a rosbag2 bag
-(MCAP storage, metadata version 9) with rosbags, as serialised bytes straight from DDS.
+"""Bag recorder node: writes every recorded topic of the table (interface.topics) to a
+rosbag2 bag (MCAP storage, metadata version 9) with rosbags, as serialised bytes straight
+from DDS.
 
 Log times are the messages' simulated-time stamps, so reruns give identical bags. Topics
-are recorded under their resolved names (remapping applies). The recorder stops by itself
-once it has the last step's state, the final metrics and the DONE status; on SIGINT or
-SIGTERM it closes the bag, which stays readable.
+are recorded under their resolved names (remapping applies). Every per-block topic and the
+track excitation are checked for step continuity as they arrive; the recorder reports its
+progress (flow control) and stops by itself once it has the last step of each, the final
+metrics and the DONE status. The bag's metadata says whether it is complete
+(custom_data `pmeds_ros.complete`, with `pmeds_ros.problem` when not): a gap, a missing
+step or an interrupt leaves it marked incomplete. On SIGINT or SIGTERM the recorder closes
+the bag, which stays readable.
 """
 
 from __future__ import annotations
@@ -15,23 +20,28 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from pmeds_msgs.msg import RideMetrics, RunConfig, RunStatus, TrackExcitation
+import yaml
+from pmeds_msgs.msg import RideMetrics, RunStatus, TrackExcitation
 from rclpy.serialization import deserialize_message
 from rosbags.rosbag2 import StoragePlugin, Writer
 
-from pmeds_ros.bagio import stamp_ns, typestore
+from pmeds_ros.bagio import COMPLETE_KEY, PROBLEM_KEY, stamp_ns, typestore
+from pmeds_ros.config import validate
+from pmeds_ros.interface.continuity import DataLossError, StepSequence
+from pmeds_ros.interface.exit_codes import ExitCode
 from pmeds_ros.interface.topics import (
     CONTROL_COMMAND,
     PER_BLOCK,
+    RECORDED,
     RIDE_METRICS,
     RUN_CONFIG,
     RUN_STATUS,
-    TOPICS,
     TRACK_EXCITATION,
     Topic,
 )
-from pmeds_ros.nodes.base import RigNode
+from pmeds_ros.nodes.base import ProgressReporter, RigNode
 from pmeds_ros.nodes.runtime import run_node
+from pmeds_ros.physics.scenario import Scenario
 
 OPTIONAL = (CONTROL_COMMAND,)  # recorded when someone publishes it
 
@@ -42,21 +52,23 @@ class RecorderNode(RigNode):
         bag = Path(str(self.parameter("bag", "", "the bag folder to write (must not exist yet)")))
         if not str(bag) or bag.exists():
             raise SystemExit(f"recorder: parameter bag must name a folder that does not exist yet, got {bag}")
+        run = validate(Scenario, yaml.safe_load(Path(self.scenario_path).read_text()), self.scenario_path).run
+        self.n_steps, self.coupling = run.n_steps, run.coupling_steps
+        self.h_ns = round(run.time_step * 1e9)
         store = typestore()
         self.writer = Writer(bag, version=9, storage_plugin=StoragePlugin.MCAP)
         self.writer.open()
         self.connections: dict[Topic, Any] = {}
-        for topic in TOPICS:
+        for topic in RECORDED:
             sub = self.subscribe(topic, self.writer_for(topic), raw=True)
             self.connections[topic] = self.writer.add_connection(sub.topic_name, topic.type, typestore=store)
-        self.end_ns: int | None = None  # stamp of the last step
-        self.n_steps: int | None = None
-        self.track_end = -1  # last step the track messages cover
-        self.per_block = {t: -1 for t in PER_BLOCK}  # latest stamp seen on each per-block topic
+        self.blocks = {t: StepSequence(t.path) for t in PER_BLOCK}  # one message per block, stamped with its step
+        self.track = StepSequence(TRACK_EXCITATION.path)  # rows share the boundary step with the next message
+        self.progress = ProgressReporter(self, self.coupling, self.n_steps, self.h_ns)
         self.final_metrics = self.done_status = False
-        self.complete = False
+        self.problem: str | None = None
         self.count = 0
-        required = [s for s, t in zip(self.data, TOPICS, strict=True) if t not in OPTIONAL]
+        required = [s for s, t in zip(self.data, RECORDED, strict=True) if t not in OPTIONAL]
         self.ready_when_connected([], required, 0)
 
     def writer_for(self, topic: Topic) -> Callable[[bytes], None]:
@@ -66,37 +78,62 @@ class RecorderNode(RigNode):
         return write
 
     def on_message(self, topic: Topic, data: bytes) -> None:
+        if self.problem is not None:
+            return
         stamp = 0 if topic is RUN_CONFIG else stamp_ns(data)
         self.writer.write(self.connections[topic], stamp, data)
         self.count += 1
-        if topic is RUN_CONFIG:
-            config = deserialize_message(data, RunConfig)
-            self.end_ns = int(config.n_steps) * round(config.time_step * 1e9)
-            self.n_steps = int(config.n_steps)
-        elif topic is TRACK_EXCITATION:
-            track = deserialize_message(data, TrackExcitation)
-            self.track_end = max(self.track_end, int(track.step) + int(track.rows) - 1)
-        elif topic in self.per_block:
-            self.per_block[topic] = max(self.per_block[topic], stamp)
-        elif topic is RIDE_METRICS:
-            self.final_metrics |= bool(deserialize_message(data, RideMetrics).final)
-        elif topic is RUN_STATUS:
-            self.done_status |= deserialize_message(data, RunStatus).state in (RunStatus.DONE, RunStatus.FAILED)
-        # topics arrive in no fixed order across writers: done when each has its last step
-        last_steps = (
-            self.end_ns is not None
-            and all(t == self.end_ns for t in self.per_block.values())
-            and self.track_end == self.n_steps
-        )
-        self.complete = last_steps and self.final_metrics and self.done_status
+        try:
+            if topic in self.blocks:
+                self.blocks[topic].add(round(stamp / self.h_ns), self.coupling)
+                self.progress.processed(self.recorded_up_to())
+            elif topic is TRACK_EXCITATION:
+                track = deserialize_message(data, TrackExcitation)
+                self.track.add(int(track.step), int(track.rows) - 1)
+            elif topic is RIDE_METRICS:
+                self.final_metrics |= bool(deserialize_message(data, RideMetrics).final)
+            elif topic is RUN_STATUS:
+                self.done_status |= deserialize_message(data, RunStatus).state in (RunStatus.DONE, RunStatus.FAILED)
+        except DataLossError as exc:
+            self.problem = str(exc)
+            self.get_logger().fatal(f"{exc}: the bag is marked incomplete")
+
+    def recorded_up_to(self) -> int:
+        """The last step every per-block topic has recorded (its block's steps included)."""
+        return min(s.next for s in self.blocks.values()) - 1
+
+    def complete(self) -> bool:
+        """Every per-block topic has its last step, the track covers it, and the final
+        metrics and the run's end status are in."""
+        last = all(s.next == self.n_steps + self.coupling for s in self.blocks.values())
+        return last and self.track.next == self.n_steps and self.final_metrics and self.done_status
+
+    def lacking(self) -> str:
+        """What the bag still lacks, in words."""
+        lacks = [f"{t.path} after step {s.next - 1}" for t, s in self.blocks.items() if s.next <= self.n_steps]
+        if self.track.next < self.n_steps:
+            lacks.append(f"{TRACK_EXCITATION.path} after step {self.track.next}")
+        if not self.final_metrics:
+            lacks.append(f"final {RIDE_METRICS.path}")
+        if not self.done_status:
+            lacks.append(f"end status on {RUN_STATUS.path}")
+        return "no " + ", no ".join(lacks) + f" (the run has {self.n_steps} steps)"
 
     def finished(self) -> bool:
-        return self.complete
+        return self.problem is not None or self.complete()
 
     def on_exit(self, interrupted: bool) -> int:
+        if self.problem is None and not self.complete():
+            self.problem = ("interrupted" if interrupted else "stopped") + ": " + self.lacking()
+        self.writer.set_custom_data(COMPLETE_KEY, "false" if self.problem else "true")
+        if self.problem:
+            self.writer.set_custom_data(PROBLEM_KEY, self.problem)
         self.writer.close()  # on an interrupt too: the bag stays readable
-        print(f"recorder: wrote {self.count} messages", flush=True)
-        return 0
+        state = f"incomplete: {self.problem}" if self.problem else "complete"
+        print(f"recorder: wrote {self.count} messages, bag {state}", flush=True)
+        if self.problem and not interrupted:
+            return int(ExitCode.DATA_LOSS)
+        return int(ExitCode.INTERRUPTED if interrupted else ExitCode.OK)
 
 
 def _interrupt(*_: object) -> None:
