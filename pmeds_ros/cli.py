@@ -27,12 +27,33 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _interrupt(signum: int, _frame: object) -> None:
+    raise KeyboardInterrupt(signal.Signals(signum).name)
+
+
+def parse(parser: argparse.ArgumentParser, argv: list[str] | None) -> argparse.Namespace:
+    """The arguments, with KEY=VALUE overrides allowed anywhere on the line (argparse
+    alone takes positionals only before the first option; its intermixed parsing does not
+    support sub-commands)."""
+    args, extra = parser.parse_known_args(argv)
+    overrides = [a for a in extra if "=" in a and not a.startswith("-")]
+    if overrides and isinstance(getattr(args, "overrides", None), list):
+        args.overrides += overrides
+        extra = [a for a in extra if a not in overrides]
+    if extra:
+        parser.error(f"unrecognized arguments: {' '.join(extra)}")
+    return args
+
+
 def main(argv: list[str] | None = None) -> int:
     # A process started in the background by a non-interactive shell inherits SIGINT
     # ignored, and Python then leaves it so: Ctrl-C / SIGINT would not stop a run.
-    signal.signal(signal.SIGINT, signal.default_int_handler)
+    # SIGTERM (kill) and SIGHUP (a closed terminal) stop a run the same way: every node is
+    # stopped and the bag closed.
+    for signum in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
+        signal.signal(signum, _interrupt)
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args = parse(parser, argv)
     try:
         code: int = args.func(args)
     except ConfigError as exc:

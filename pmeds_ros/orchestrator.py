@@ -29,6 +29,7 @@ from pmeds_ros.interface import status
 from pmeds_ros.interface.exit_codes import ExitCode
 from pmeds_ros.interface.nodes import BY_NAME, NODES
 from pmeds_ros.interface.topics import BY_PATH, VEHICLE_STATE
+from pmeds_ros.nodes.supervision import PARENT_ENV
 from pmeds_ros.physics.electromagnetics.force_tables import load_tables
 from pmeds_ros.physics.ride.metrics import METRIC_FIELDS, PEAK_LIMIT, RMS_LIMIT, grade
 from pmeds_ros.physics.scenario import Scenario
@@ -40,10 +41,26 @@ class RunError(RuntimeError):
     """A run that could not start or did not finish; the message says which node and why."""
 
 
+@dataclass(frozen=True)
+class DomainLease:
+    domain: int
+    fd: int  # the locked file; node processes inherit it, so the lock lasts until the last of them exits
+
+
 @contextlib.contextmanager
 def domain_lock(requested: int | None) -> Iterator[int]:
-    """A ROS domain ID held for this run: `requested`, or a free one chosen at random,
-    held by an exclusive file lock so that parallel runs on this machine differ."""
+    """A ROS domain ID held while the block runs (see `domain_lease`)."""
+    with domain_lease(requested) as lease:
+        yield lease.domain
+
+
+@contextlib.contextmanager
+def domain_lease(requested: int | None) -> Iterator[DomainLease]:
+    """A ROS domain ID for a run: `requested`, or a free one chosen at random, held by an
+    exclusive flock so that parallel runs on this machine differ. The lock belongs to the
+    open file, which the run's node processes inherit: it is released only when this
+    process and every node have closed it, so a node that outlives its orchestrator
+    (however that died) still keeps its domain from the next run."""
     candidates = [requested] if requested is not None else random.sample(list(DOMAIN_RANGE), len(DOMAIN_RANGE))
     for domain in candidates:
         path = Path(tempfile.gettempdir()) / f"pmeds-ros-domain-{domain}.lock"
@@ -56,10 +73,9 @@ def domain_lock(requested: int | None) -> Iterator[int]:
                 raise RunError(f"ROS domain {requested} is in use by another pmeds-ros run on this machine") from None
             continue
         try:
-            yield domain
+            yield DomainLease(domain, handle.fileno())
         finally:
-            fcntl.flock(handle, fcntl.LOCK_UN)
-            handle.close()
+            handle.close()  # no LOCK_UN: that would release the nodes' share of the lock too
         return
     raise RunError("no free ROS domain ID in 1..101 on this machine")
 
@@ -114,7 +130,8 @@ def run(scenario: Scenario, resolved: dict[str, Any], options: RunOptions) -> Ru
         if folder.exists():
             raise RunError(f"{folder} exists already; choose another --name")
     options.bag_dir.mkdir(parents=True, exist_ok=True)
-    with domain_lock(options.domain_id) as domain:
+    with domain_lease(options.domain_id) as lease:
+        domain = lease.domain
         if not options.quiet:
             print(
                 f"ROS_DOMAIN_ID={domain}, discovery {options.discovery_range}; watch with: "
@@ -142,7 +159,7 @@ def run(scenario: Scenario, resolved: dict[str, Any], options: RunOptions) -> Ru
             extra["controller"] = {"gain": repr(float(options.skyhook_gain))}
         names = [n.name for n in NODES if not n.optional or n.name in extra]
         start = time.perf_counter()
-        nodes = [_start(n, {**params, **extra.get(n, {})}, env, run_dir) for n in names]
+        nodes = [_start(n, {**params, **extra.get(n, {})}, env, run_dir, lease.fd) for n in names]
         try:
             _wait_ready(nodes, options.ready_timeout)
             _named(nodes, "dynamics").process.send_signal(signal.SIGUSR1)
@@ -173,21 +190,23 @@ def node_environment(domain: int, discovery_range: str) -> dict[str, str]:
     return env
 
 
-def _start(name: str, params: dict[str, str], env: dict[str, str], run_dir: Path) -> NodeProcess:
+def _start(name: str, params: dict[str, str], env: dict[str, str], run_dir: Path, lock_fd: int) -> NodeProcess:
     spec = BY_NAME[name]
     args = [sys.executable, "-m", spec.module, "--ros-args"]
     for key, value in params.items():
         args += ["-p", f"{key}:={value}"]
     log = run_dir / f"{name}.log"
-    process = subprocess.Popen(
-        args,
-        stdout=subprocess.PIPE,
-        stderr=log.open("a"),  # append: the stdout reader adds the node's other output
-        stdin=subprocess.DEVNULL,
-        text=True,
-        env=env,
-        start_new_session=True,  # Ctrl-C reaches the orchestrator, which stops the nodes in order
-    )
+    with log.open("a") as stderr:  # append: the stdout reader adds the node's other output
+        process = subprocess.Popen(
+            args,
+            stdout=subprocess.PIPE,
+            stderr=stderr,
+            stdin=subprocess.DEVNULL,
+            text=True,
+            env={**env, PARENT_ENV: str(os.getpid())},  # the node stops when this process dies
+            pass_fds=(lock_fd,),  # the domain stays locked while the node lives
+            start_new_session=True,  # Ctrl-C reaches the orchestrator, which stops the nodes in order
+        )
     lower_priority(process.pid, spec.niceness)
     node = NodeProcess(name, process, log)
     threading.Thread(target=_read_stdout, args=(node, process.stdout), daemon=True).start()

@@ -3,13 +3,14 @@ running them in parallel worker processes, and collecting their final metrics.""
 
 from __future__ import annotations
 
+import fcntl
 import itertools
 import shutil
 from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Annotated, Any, ClassVar, Literal
+from typing import IO, Annotated, Any, ClassVar, Literal
 
 from annotated_types import Gt, MinLen
 
@@ -74,6 +75,19 @@ def sweep_runs(spec: SweepSpec, scenario: Path) -> list[SweepRun]:
         )
         runs.append(SweepRun(speed, load, design, scenario, overrides))
     return runs
+
+
+def lock_output(out: Path) -> IO[str]:
+    """An exclusive lock on a sweep's output folder, held while the returned file is open,
+    so that two sweeps never run (and delete each other's partial bags) in one folder."""
+    out.mkdir(parents=True, exist_ok=True)
+    handle = (out / ".sweep.lock").open("w")
+    try:
+        fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        handle.close()
+        raise RuntimeError(f"another sweep is writing to {out}; wait for it or choose another --out") from None
+    return handle
 
 
 def run_one(run: SweepRun, bag_dir: Path) -> tuple[str, float]:

@@ -105,6 +105,8 @@ def execute(args: argparse.Namespace) -> int:
         if label:
             print(f"== {label}")
         code = max(code, run_variant(args, variant, label))
+        if code == ExitCode.INTERRUPTED:  # Ctrl-C ends the whole comparison, not one run of it
+            break
     return code
 
 

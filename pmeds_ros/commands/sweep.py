@@ -13,7 +13,7 @@ import yaml
 from tqdm import tqdm
 
 from pmeds_ros.analysis.report import write_report
-from pmeds_ros.analysis.sweep import collect, execute_sweep, load_sweep, sweep_runs
+from pmeds_ros.analysis.sweep import collect, execute_sweep, load_sweep, lock_output, sweep_runs
 from pmeds_ros.analysis.sweep_figures import all_figures
 from pmeds_ros.analysis.tables import write_tables
 from pmeds_ros.bagio import read_messages
@@ -61,6 +61,11 @@ def execute(args: argparse.Namespace) -> int:
     out = args.out if args.out is not None else Path("bags") / f"sweep-{spec.name}"
     runs = sweep_runs(spec, scenario)
     bag_dir = out / "runs"
+    try:
+        lock = lock_output(out)
+    except RuntimeError as exc:
+        print(f"pmeds-ros sweep: {exc}")
+        return ExitCode.FAILED
     print(f"sweep {spec.name}: {len(runs)} runs of {spec.duration:g} s, {args.workers} at a time -> {out}")
     started = time.perf_counter()
     with tqdm(total=len(runs), unit="run", disable=args.quiet) as bar:
@@ -86,4 +91,5 @@ def execute(args: argparse.Namespace) -> int:
     print(f"report: {report}")
     for p in written:
         print(f"  {p}")
-    return 0
+    lock.close()
+    return ExitCode.OK

@@ -14,7 +14,7 @@ the bag, which stays readable.
 
 from __future__ import annotations
 
-import signal
+import contextlib
 import sys
 from collections.abc import Callable
 from pathlib import Path
@@ -67,6 +67,7 @@ class RecorderNode(RigNode):
         self.progress = ProgressReporter(self, self.coupling, self.n_steps, self.h_ns)
         self.final_metrics = self.done_status = False
         self.problem: str | None = None
+        self.lost = False  # the problem is lost data (not an interrupt)
         self.count = 0
         required = [s for s, t in zip(self.data, RECORDED, strict=True) if t not in OPTIONAL]
         self.ready_when_connected([], required, 0)
@@ -95,8 +96,18 @@ class RecorderNode(RigNode):
             elif topic is RUN_STATUS:
                 self.done_status |= deserialize_message(data, RunStatus).state in (RunStatus.DONE, RunStatus.FAILED)
         except DataLossError as exc:
-            self.problem = str(exc)
+            self.problem, self.lost = str(exc), True
             self.get_logger().fatal(f"{exc}: the bag is marked incomplete")
+
+    def report_ready(self) -> None:
+        """Ready, unless another run publishes in this domain: its messages would mix into the bag."""
+        config = self.connections[RUN_CONFIG]
+        others = self.count_publishers(config.topic) - 1
+        if others > 0:
+            self.problem, self.lost = f"{others} other publisher(s) of {config.topic} in this ROS domain", True
+            self.get_logger().fatal(f"refusing to record: {self.problem} (another run?)")
+            return
+        super().report_ready()
 
     def recorded_up_to(self) -> int:
         """The last step every per-block topic has recorded (its block's steps included)."""
@@ -130,18 +141,17 @@ class RecorderNode(RigNode):
             self.writer.set_custom_data(PROBLEM_KEY, self.problem)
         self.writer.close()  # on an interrupt too: the bag stays readable
         state = f"incomplete: {self.problem}" if self.problem else "complete"
-        print(f"recorder: wrote {self.count} messages, bag {state}", flush=True)
-        if self.problem and not interrupted:
+        with contextlib.suppress(BrokenPipeError):  # the orchestrator may be gone
+            print(f"recorder: wrote {self.count} messages, bag {state}", flush=True)
+        if self.lost:
             return int(ExitCode.DATA_LOSS)
-        return int(ExitCode.INTERRUPTED if interrupted else ExitCode.OK)
-
-
-def _interrupt(*_: object) -> None:
-    raise KeyboardInterrupt
+        return int(ExitCode.INTERRUPTED if self.problem else ExitCode.OK)
 
 
 def main(argv: list[str] | None = None) -> int:
-    signal.signal(signal.SIGTERM, _interrupt)
+    # SIGTERM (also what a node gets when its orchestrator dies) is rclpy's: it ends the
+    # spin like SIGINT, and on_exit closes the bag. A Python handler of our own here would
+    # raise a second time, inside the close, and leave the bag without its metadata.
     return run_node(RecorderNode, argv)
 
 

@@ -16,6 +16,7 @@ from rclpy.subscription import Subscription
 
 from pmeds_ros.interface.exit_codes import ExitCode
 from pmeds_ros.nodes.base import RigNode
+from pmeds_ros.nodes.supervision import die_with_parent
 
 
 class FastLoop:
@@ -85,6 +86,7 @@ def run_node(factory: Callable[[], RigNode], argv: list[str] | None = None) -> i
     """A node process's main: init rclpy, build the node, spin it until it has finished or
     SIGINT, and return its `on_exit(interrupted)` status (a SystemExit's code when building
     or running it raised one)."""
+    die_with_parent()
     rclpy.init(args=argv if argv is not None else sys.argv)
     node = None
     interrupted = False
