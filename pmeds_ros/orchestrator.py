@@ -28,11 +28,12 @@ from pmeds_ros.bagio import final_metrics
 from pmeds_ros.interface import status
 from pmeds_ros.interface.exit_codes import ExitCode
 from pmeds_ros.interface.nodes import BY_NAME, NODES
-from pmeds_ros.interface.topics import BY_PATH, VEHICLE_STATE
+from pmeds_ros.interface.topics import BY_PATH, CONTROL_COMMAND, UNIT_KINEMATICS, VEHICLE_STATE
 from pmeds_ros.nodes.supervision import PARENT_ENV
 from pmeds_ros.physics.electromagnetics.force_tables import load_tables
 from pmeds_ros.physics.ride.metrics import METRIC_FIELDS, PEAK_LIMIT, RMS_LIMIT, grade
 from pmeds_ros.physics.scenario import Scenario
+from pmeds_ros.preflight import RunPlace, check_run
 
 DOMAIN_RANGE = range(1, 102)  # ROS 2 domain IDs that map to valid ports on Linux
 
@@ -122,8 +123,13 @@ class RunReport:
 
 def run(scenario: Scenario, resolved: dict[str, Any], options: RunOptions) -> RunReport:
     """Run the scenario through the node graph and record it; raises RunError on failure."""
-    load_tables(scenario.electromagnetics)  # build the cache once here, not in every node
+    tables = load_tables(scenario.electromagnetics)  # build the cache once here, not in every node
     name = options.name or f"{scenario.run.name}-{datetime.now().strftime('%Y%m%d-%H%M%S')}"
+    check_run(
+        scenario,
+        tables,
+        RunPlace(options.bag_dir, name, options.domain_id, options.stall_timeout, options.ready_timeout),
+    )
     bag = options.bag_dir / name
     run_dir = run_files(bag)
     for folder in (bag, run_dir):
@@ -161,7 +167,7 @@ def run(scenario: Scenario, resolved: dict[str, Any], options: RunOptions) -> Ru
         start = time.perf_counter()
         nodes = [_start(n, {**params, **extra.get(n, {})}, env, run_dir, lease.fd) for n in names]
         try:
-            _wait_ready(nodes, options.ready_timeout)
+            _wait_ready(nodes, options.ready_timeout, scenario.run.controller == "lockstep", domain)
             _named(nodes, "dynamics").process.send_signal(signal.SIGUSR1)
             _watch(nodes, scenario, options)
             _wait_recorder(nodes, 30.0)
@@ -258,7 +264,7 @@ def _failed(node: NodeProcess) -> str:
     return text + f"\n  (whole log: {node.log})"
 
 
-def _wait_ready(nodes: list[NodeProcess], timeout: float) -> None:
+def _wait_ready(nodes: list[NodeProcess], timeout: float, lockstep: bool, domain: int) -> None:
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
         for node in nodes:
@@ -267,8 +273,14 @@ def _wait_ready(nodes: list[NodeProcess], timeout: float) -> None:
         if all(n.ready.is_set() for n in nodes):
             return
         time.sleep(0.05)
-    missing = ", ".join(n.name for n in nodes if not n.ready.is_set())
-    raise RunError(f"nodes not up after {timeout:g} s: {missing} (their topics did not connect)")
+    missing = [n.name for n in nodes if not n.ready.is_set()]
+    if lockstep and missing == ["dynamics"]:
+        raise RunError(
+            f"no controller appeared within {timeout:g} s: a lockstep run waits for one that publishes "
+            f"{CONTROL_COMMAND.path} and listens to {UNIT_KINEMATICS.path} in ROS domain {domain}; start yours "
+            "there, or use --start-skyhook GAIN, or --controller latest (or none)"
+        )
+    raise RunError(f"nodes not up after {timeout:g} s: {', '.join(missing)} (their topics did not connect)")
 
 
 def _watch(nodes: list[NodeProcess], scenario: Scenario, options: RunOptions) -> None:

@@ -4,6 +4,7 @@ number, tried on the real rig; one test (or parametrised case) per finding of is
 from __future__ import annotations
 
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -182,3 +183,119 @@ def test_finding_9_overrides_may_follow_options(tmp_path: Path) -> None:
     assert config.seed == 2 and config.n_steps == 500
     wrong = cli("run", "--quiet", *UNIT_SHORT, "--no-such-option", "--bag-dir", str(tmp_path))
     assert wrong.returncode == 2 and "unrecognized arguments: --no-such-option" in wrong.stderr
+
+
+# ---- findings 6-8: checked before the first node starts, one line, no bag -------------
+
+PROFILE_HEADER = "position,vertical,lateral\n"
+PROFILES = {
+    "nan": PROFILE_HEADER + "".join(f"{x},{'nan' if x == 3 else 0.001},0\n" for x in range(2000)),
+    "backwards": PROFILE_HEADER + "".join(f"{x if x != 5 else 3},0.001,0\n" for x in range(2000)),
+    "two_rows": PROFILE_HEADER + "0,0,0\n1,0,0\n",
+}
+BINARY = bytes(range(256)) * 8
+
+PRE_START = [  # (command-line arguments after `run`, what the one line must say)
+    (["track.vertical=none", "track.profile_csv=PROFILE:nan"], "track.profile_csv: "),
+    (["track.vertical=none", "track.profile_csv=PROFILE:backwards"], "does not increase"),
+    (["track.vertical=none", "track.profile_csv=PROFILE:two_rows"], "too short, 2 data row(s)"),
+    (["track.vertical=none", "track.profile_csv=PROFILE:binary"], "track.profile_csv: "),
+    (["vehicle.body_mass=30000"], "vehicle: no static trim: unit 0: a load of 294660 N is not carried"),
+    (["run.duration=1e9"], "GiB for its whole-run arrays"),
+    (["run.duration=.inf"], "run.duration: Input should be a finite number"),
+    (
+        ["run.time_step=1.0", "run.duration=10"],
+        "run.time_step: 1 s is more than 1/10 of the period of the fastest mode",
+    ),
+    (["--bag-dir", "/proc/no-such-place"], "--bag-dir /proc/no-such-place: cannot create it"),
+    (["--bag-dir", "FILE"], "exists and is not a folder"),
+    (["--stall-timeout", "0"], "--stall-timeout 0: must be > 0 s"),
+    (["--domain-id", "-1"], "--domain-id -1: use a ROS 2 domain ID in 0-101"),
+    (["--domain-id", "200"], "--domain-id 200: use a ROS 2 domain ID in 0-101"),
+    (["--domain-id", "232"], "--domain-id 232: use a ROS 2 domain ID in 0-101"),
+    (["--name", "/abs/path"], "--name '/abs/path': a run name is one folder name inside --bag-dir"),
+    (["--name", "../up"], "a run name is one folder name"),
+    (["SCENARIO:latin1"], "not UTF-8 text"),
+]
+
+
+@pytest.mark.parametrize("args,expected", PRE_START, ids=[" ".join(a) for a, _ in PRE_START])
+def test_findings_6_to_8_bad_runs_stop_before_any_node_with_one_line(
+    tmp_path: Path, args: list[str], expected: str
+) -> None:
+    bags, stray = tmp_path / "bags", tmp_path / "a-file"
+    stray.write_text("not a folder")
+    profiles = {name: tmp_path / f"{name}.csv" for name in (*PROFILES, "binary")}
+    for name, text in PROFILES.items():
+        profiles[name].write_text(text)
+    profiles["binary"].write_bytes(BINARY)
+    scenario = tmp_path / "latin1.yaml"
+    scenario.write_bytes("run: {name: caf\xe9}\n".encode("latin-1"))
+    places = {"SCENARIO:latin1": str(scenario), "FILE": str(stray)}
+    places.update({f"PROFILE:{name}": str(path) for name, path in profiles.items()})
+    args = [re.sub(r"SCENARIO:\w+|FILE|PROFILE:\w+", lambda m: places[m.group(0)], a) for a in args]
+    if "--bag-dir" not in args:
+        args += ["--bag-dir", str(bags)]
+    result = cli("run", *args, "--quiet", timeout=120)
+    message = result.stdout + result.stderr
+    assert result.returncode == 2, message
+    lines = [line for line in result.stderr.splitlines() if line]
+    assert len(lines) == 1 and expected in lines[0], message
+    assert not bags.exists() or list(bags.iterdir()) == []  # no bag, no run folder: no node was started
+
+
+def test_finding_8_a_lockstep_run_without_controller_says_so(tmp_path: Path) -> None:
+    result = cli(
+        "run", *UNIT_SHORT, "--controller", "lockstep", "--ready-timeout", "5", "--bag-dir", str(tmp_path), "--quiet"
+    )
+    assert result.returncode == 1
+    assert "no controller appeared within 5 s: a lockstep run waits for one that publishes" in result.stdout
+
+
+BAD_BAGS = ["missing", "empty", "truncated", "no_metadata", "no_mcap"]
+
+
+@pytest.fixture(scope="module")
+def cut_short(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A run stopped with Ctrl-C at 3 s of its 9: a readable bag marked incomplete."""
+    folder = tmp_path_factory.mktemp("cut-short")
+    run, domain = start_run("run.duration=9", "--rate", "0.5", "--bag-dir", str(folder), "--name", "cut")
+    wait_for_step(domain, run, 3000, timeout=300)
+    run.send_signal(signal.SIGINT)
+    run.communicate(timeout=120)
+    assert run.returncode == 130
+    return folder / "cut"
+
+
+def broken_bag(kind: str, good: Path, tmp_path: Path) -> Path:
+    bag = tmp_path / kind
+    if kind == "missing":
+        return bag
+    bag.mkdir()
+    if kind == "empty":
+        return bag
+    mcap = next(good.glob("*.mcap"))
+    if kind != "no_mcap":
+        data = mcap.read_bytes()
+        (bag / mcap.name).write_bytes(data[: len(data) // 2] if kind == "truncated" else data)
+    if kind != "no_metadata":
+        (bag / "metadata.yaml").write_text((good / "metadata.yaml").read_text())
+    return bag
+
+
+@pytest.mark.parametrize("kind", BAD_BAGS)
+def test_finding_7_analyze_and_play_give_one_line_on_a_bad_bag(cut_short: Path, tmp_path: Path, kind: str) -> None:
+    bag = broken_bag(kind, cut_short, tmp_path)
+    for command in (["analyze", str(bag), "--no-plots"], ["play", str(bag), "--rate", "0", "--domain-id", "7"]):
+        result = cli(*command, timeout=120)
+        lines = [line for line in (result.stdout + result.stderr).splitlines() if line]
+        assert result.returncode == 1 and len(lines) == 1 and str(bag) in lines[0], (command, result)
+        assert "Traceback" not in result.stderr
+
+
+def test_finding_7_a_bag_cut_short_is_analysed_and_labelled_partial(cut_short: Path) -> None:
+    result = cli("analyze", str(cut_short), "--no-plots")
+    assert result.returncode == 1, result.stdout + result.stderr  # never a run's result
+    assert "PARTIAL: " in result.stdout and "incomplete: interrupted" in result.stdout
+    assert "offline metrics over steps 0.." in result.stdout
+    assert (cut_short / "analysis" / "metrics.md").read_text().startswith("# PARTIAL ride metrics")

@@ -88,14 +88,19 @@ def load_run(bag: Path, tables: ForceTables | None = None) -> RunData:
     )
 
 
-def offline_metrics(run: RunData) -> dict[str, PointMetrics]:
+def offline_metrics(run: RunData, partial: bool = False) -> dict[str, PointMetrics]:
     """Every ride metric recomputed from the bag's states with the metrics node's code.
-    Needs the whole run (steps 0 .. n_steps)."""
-    expected = run.scenario.run.n_steps + 1
-    if run.history.steps.size != expected or run.history.steps[-1] != expected - 1:
+    Needs the whole run (steps 0 .. n_steps), or with `partial` the steps from 0 on
+    without a gap (a run cut short), which must reach past the settling time."""
+    steps, expected = run.history.steps, run.scenario.run.n_steps + 1
+    contiguous = steps.size > 0 and steps[0] == 0 and steps[-1] == steps.size - 1
+    if not contiguous or (not partial and steps.size != expected):
         raise ValueError(
-            f"{run.bag}: the bag holds {run.history.steps.size} of the run's {expected} steps (interrupted run?)"
+            f"{run.bag}: the bag holds {steps.size} of the run's {expected} steps"
+            + ("" if contiguous else ", not consecutive from step 0")
         )
+    if steps.size * run.time_step <= run.scenario.run.settle_time:
+        raise ValueError(f"{run.bag}: the bag ends within the settling time ({run.scenario.run.settle_time:g} s)")
     return vehicle_metrics(
         run.vehicle.measuring_points,
         run.history.position,

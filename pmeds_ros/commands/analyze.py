@@ -8,9 +8,13 @@ import argparse
 from dataclasses import asdict
 from pathlib import Path
 
+import yaml
+from rosbags.rosbag2 import ReaderError
+
 from pmeds_ros.analysis.plots import plot_gaps_forces, plot_histories, plot_psds
 from pmeds_ros.analysis.run_data import compare, load_run, offline_metrics
 from pmeds_ros.analysis.tables import Row, write_tables
+from pmeds_ros.bagio import bag_problem
 from pmeds_ros.interface.exit_codes import ExitCode
 from pmeds_ros.physics.ride.metrics import PointMetrics, grade
 
@@ -47,12 +51,27 @@ def execute(args: argparse.Namespace) -> int:
     all_rows: list[Row] = []
     code = 0
     for bag in args.bags:
-        run = load_run(bag)
-        offline = offline_metrics(run)
-        difference = compare(offline, run.live_metrics)
-        verdict = "equal the live metrics" if difference <= TOLERANCE else "DIFFER from the live metrics"
-        print(f"{bag}: {len(offline)} points; offline metrics {verdict} (largest relative difference {difference:.1e})")
-        if difference > TOLERANCE:
+        problem = bag_problem(bag)
+        try:
+            run = load_run(bag)
+            offline = offline_metrics(run, partial=problem is not None)
+        except (ReaderError, OSError, ValueError, KeyError, yaml.YAMLError) as exc:
+            print(f"pmeds-ros analyze: {bag}: cannot be analysed: {exc}".replace("\n", " "))
+            code = ExitCode.FAILED
+            continue
+        title = f"Ride metrics of {run.name} (offline, from {bag})"
+        if problem is None:
+            difference = compare(offline, run.live_metrics)
+            verdict = "equal the live metrics" if difference <= TOLERANCE else "DIFFER from the live metrics"
+            largest = f"largest relative difference {difference:.1e}"
+            print(f"{bag}: {len(offline)} points; offline metrics {verdict} ({largest})")
+            if difference > TOLERANCE:
+                code = ExitCode.FAILED
+        else:  # what can be read, labelled as such; never passed off as a run's result
+            steps = run.history.steps
+            span = f"steps {int(steps[0])}..{int(steps[-1])} of {run.scenario.run.n_steps}"
+            print(f"{bag}: PARTIAL: {problem}; offline metrics over {span} only, no live metrics to compare")
+            title = f"PARTIAL ride metrics of {run.name} ({span}; {problem})"
             code = ExitCode.FAILED
         out = (
             args.out if args.out is not None else (bag / "analysis" if len(args.bags) == 1 else bag.parent / "analysis")
@@ -61,7 +80,7 @@ def execute(args: argparse.Namespace) -> int:
         target.mkdir(parents=True, exist_ok=True)
         rows = rows_of(run.name, offline)
         all_rows += rows
-        written = write_tables(rows, target / "metrics", f"Ride metrics of {run.name} (offline, from {bag})")
+        written = write_tables(rows, target / "metrics", title)
         if not args.no_plots:
             written += [plot_histories(run, target), plot_psds(run, target), plot_gaps_forces(run, target)]
         print("  wrote " + ", ".join(str(p) for p in written))

@@ -15,7 +15,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from rosbags.rosbag2 import Reader
+from rosbags.rosbag2 import Reader, ReaderError
 
 from pmeds_ros.interface.exit_codes import ExitCode
 from pmeds_ros.interface.topics import BY_PATH, DATA, RUN_CONFIG
@@ -109,6 +109,9 @@ def execute(args: argparse.Namespace) -> int:
     except KeyboardInterrupt:
         print(f"pmeds-ros play: interrupted after {count} messages")
         return ExitCode.INTERRUPTED
+    except (ReaderError, OSError, ValueError, KeyError) as exc:  # a truncated bag, a missing MCAP file
+        print(f"pmeds-ros play: {args.bag}: cannot be read after {count} messages: {exc}".replace("\n", " "))
+        return ExitCode.FAILED
     finally:
         node.destroy_node()
         rclpy.try_shutdown()

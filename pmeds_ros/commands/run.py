@@ -77,6 +77,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "dynamics waits for (default: %(default)s)",
     )
     parser.add_argument(
+        "--ready-timeout",
+        type=float,
+        default=60.0,
+        help="s of wall time for every node (and, in lockstep, the controller) to connect (default: %(default)s)",
+    )
+    parser.add_argument(
         "--no-flow-control",
         action="store_true",
         help="do not hold the dynamics back for the metrics node and the recorder (only to measure what flow "
@@ -123,6 +129,7 @@ def run_variant(args: argparse.Namespace, overrides: list[str], label: str) -> i
         skyhook_gain=args.start_skyhook,
         stall_timeout=args.stall_timeout,
         flow_control=not args.no_flow_control,
+        ready_timeout=args.ready_timeout,
     )
     if not args.quiet:
         run_ = scenario.run

@@ -6,7 +6,7 @@ from dataclasses import dataclass
 from typing import Annotated, Any, ClassVar, Literal
 
 from annotated_types import Ge, Gt
-from pydantic import PlainValidator
+from pydantic import AllowInfNan, PlainValidator
 
 from pmeds_ros.physics.electromagnetics.model import Electromagnetics
 from pmeds_ros.physics.track.irregularity import TrackSpec
@@ -20,11 +20,11 @@ class RunSpec:
     __pydantic_config__: ClassVar[dict[str, Any]] = {"extra": "forbid"}
 
     name: str = "run"  # prefix of the bag folder bags/<name>-<timestamp>
-    duration: Annotated[float, Gt(0)] = 10.0  # s of simulated time
-    time_step: Annotated[float, Gt(0), Ge(1e-5)] = 0.001  # s, fixed physics step
-    speed: Annotated[float, Gt(0)] = 80.0  # m/s, constant forward speed
+    duration: Annotated[float, Gt(0), AllowInfNan(False)] = 10.0  # s of simulated time
+    time_step: Annotated[float, Gt(0), Ge(1e-5), AllowInfNan(False)] = 0.001  # s, fixed physics step
+    speed: Annotated[float, Gt(0), AllowInfNan(False)] = 80.0  # m/s, constant forward speed
     seed: Annotated[int, Ge(0)] = 1  # seed of the track irregularity
-    settle_time: Annotated[float, Ge(0)] = 0.0  # s at the start left out of the metrics
+    settle_time: Annotated[float, Ge(0), AllowInfNan(False)] = 0.0  # s at the start left out of the metrics
     # physics steps per exchange between the nodes: the nonlinear remainder of the magnet
     # forces is evaluated at every coupling step and held in between (physics/integrator.py)
     coupling_steps: Annotated[int, Ge(1)] = 1
@@ -32,8 +32,10 @@ class RunSpec:
     # waits for the command of every block, deterministic); latest (free-running: the
     # latest valid command is held, zero before the first)
     controller: Literal["none", "lockstep", "latest"] = "none"
-    command_timeout: Annotated[float, Gt(0)] = 10.0  # s wall: lockstep stops when a command is this late
-    max_command: Annotated[float, Gt(0)] = 20e3  # N per unit: larger commands are rejected
+    command_timeout: Annotated[float, Gt(0), AllowInfNan(False)] = (
+        10.0  # s wall: lockstep stops when a command is this late
+    )
+    max_command: Annotated[float, Gt(0), AllowInfNan(False)] = 20e3  # N per unit: larger commands are rejected
 
     def __post_init__(self) -> None:
         if self.settle_time >= self.duration:

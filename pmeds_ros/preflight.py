@@ -1,0 +1,92 @@
+"""Checks a run passes before its first node starts. Each failure is one ConfigError line
+(exit status 2) and nothing is started or written: no bag, no run folder.
+
+What is checked: the run's name and bag folder, the ROS domain, the timeouts, that a
+trim exists, a measured track profile's contents, the time step against the fastest
+mode of the linearised vehicle, and the memory the run's whole-run arrays would take.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+from pmeds_ros.config import ConfigError
+from pmeds_ros.physics.electromagnetics.force_tables import ForceTables
+from pmeds_ros.physics.scenario import Scenario
+from pmeds_ros.physics.simulation.monolithic import build_vehicle
+from pmeds_ros.physics.track.irregularity import load_profile_csv
+from pmeds_ros.physics.vehicles.linear_model import linearise, modes
+from pmeds_ros.physics.vehicles.trim import TrimError
+
+# ROS 2 domain IDs whose ports are valid on Linux for any number of participants (215-232 allow only a few)
+VALID_DOMAINS = (range(0, 102),)
+STEPS_PER_PERIOD = 10  # the fastest mode's period must span at least this many time steps
+MEMORY_SHARE = 0.5  # a run may plan to use at most this share of the machine's memory
+
+
+@dataclass(frozen=True)
+class RunPlace:
+    """Where and how a run is to start (the orchestrator's options that can be wrong)."""
+
+    bag_dir: Path
+    name: str
+    domain_id: int | None
+    stall_timeout: float  # s
+    ready_timeout: float  # s
+
+
+def check_run(scenario: Scenario, tables: ForceTables, place: RunPlace) -> None:
+    """Raise ConfigError (one line) for the first problem found."""
+    check_place(place)
+    try:
+        vehicle = build_vehicle(scenario, tables)
+    except TrimError as exc:
+        raise ConfigError(f"vehicle: no static trim: {exc}") from None
+    run, track = scenario.run, scenario.track
+    if track.profile_csv is not None:
+        try:
+            load_profile_csv(track.profile_csv, run.speed * run.duration)
+        except ValueError as exc:
+            raise ConfigError(f"track.profile_csv: {exc}") from None
+    fastest = max(modes(linearise(vehicle, tables, run.speed)), key=lambda m: m.frequency)
+    if run.time_step * STEPS_PER_PERIOD > 1.0 / fastest.frequency:
+        raise ConfigError(
+            f"run.time_step: {run.time_step:g} s is more than 1/{STEPS_PER_PERIOD} of the period of the fastest "
+            f"mode ({fastest.frequency:.1f} Hz, {', '.join(fastest.dominant)}); use at most "
+            f"{1.0 / (STEPS_PER_PERIOD * fastest.frequency):.2g} s"
+        )
+    rows = run.n_steps + 1
+    # whole-run arrays (8-byte floats): the metrics node's positions and accelerations of
+    # every DOF, the track node's four excitation arrays per unit
+    planned = 8 * rows * (2 * vehicle.n_dof + 4 * vehicle.n_units)
+    memory = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    if planned > MEMORY_SHARE * memory:
+        raise ConfigError(
+            f"run.duration: {run.duration:g} s ({run.n_steps} steps) needs about {planned / 2**30:,.1f} GiB for its "
+            f"whole-run arrays, more than {MEMORY_SHARE:.0%} of this machine's {memory / 2**30:.1f} GiB"
+        )
+
+
+def check_place(place: RunPlace) -> None:
+    """The run's name, bag folder, domain and timeouts."""
+    name = place.name
+    if not name or name in (".", "..") or "/" in name or name.startswith("-"):
+        raise ConfigError(f"--name {name!r}: a run name is one folder name inside --bag-dir (no '/', not . or ..)")
+    if place.bag_dir.exists() and not place.bag_dir.is_dir():
+        raise ConfigError(f"--bag-dir {place.bag_dir}: exists and is not a folder")
+    try:
+        place.bag_dir.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ConfigError(f"--bag-dir {place.bag_dir}: cannot create it: {exc.strerror or exc}") from None
+    if not os.access(place.bag_dir, os.W_OK | os.X_OK):
+        raise ConfigError(f"--bag-dir {place.bag_dir}: not writable")
+    if place.domain_id is not None and not any(place.domain_id in r for r in VALID_DOMAINS):
+        raise ConfigError(
+            f"--domain-id {place.domain_id}: use a ROS 2 domain ID in 0-101 (215-232 allow only a few participants); "
+            "0 is every ROS user's default, so a run picks 1-101 unless told"
+        )
+    for option, value in (("--stall-timeout", place.stall_timeout), ("--ready-timeout", place.ready_timeout)):
+        if not value > 0:
+            raise ConfigError(f"{option} {value:g}: must be > 0 s")
