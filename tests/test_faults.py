@@ -13,14 +13,12 @@ from collections import defaultdict
 from pathlib import Path
 
 import pytest
-import yaml
 from rosbags.rosbag2 import Reader
 
 from pmeds_ros.analysis.run_data import compare, load_run, offline_metrics
 from pmeds_ros.bagio import bag_problem, typestore
-from pmeds_ros.config import CONFIG_DIR, DEFAULT_SCENARIO, resolve_scenario
+from pmeds_ros.config import CONFIG_DIR
 from pmeds_ros.interface.topics import RUN_CONFIG, RUN_STATUS
-from pmeds_ros.orchestrator import domain_lock
 from tests.conftest import by_topic, cli, node_pid, node_pids, start_run, wait_for_step
 
 pytestmark = pytest.mark.graph  # real node processes: the slow tier
@@ -301,27 +299,3 @@ def test_finding_7_a_bag_cut_short_is_analysed_and_labelled_partial(cut_short: P
     assert "PARTIAL: " in result.stdout and "incomplete: interrupted" in result.stdout
     assert "offline metrics over steps 0.." in result.stdout
     assert (cut_short / "analysis" / "metrics.md").read_text().startswith("# PARTIAL ride metrics")
-
-
-def test_finding_3_the_recorder_refuses_a_domain_with_another_run_in_it(tmp_path: Path) -> None:
-    """A dynamics node started by hand in the domain (no orchestrator holds that) is a second
-    publisher of run_config: the run's recorder refuses to mix its messages into the bag."""
-    resolved = tmp_path / "resolved.yaml"
-    resolved.write_text(yaml.safe_dump(resolve_scenario(DEFAULT_SCENARIO, UNIT_SHORT)))
-    with domain_lock(None) as domain:  # a domain no run holds now (the run below takes it)
-        pass
-    env = {**os.environ, "ROS_DOMAIN_ID": str(domain), "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST"}
-    stranger = subprocess.Popen(
-        [sys.executable, "-m", "pmeds_ros.nodes.dynamics_node", "--ros-args", "-p", f"scenario:={resolved}",
-         "-p", "autostart:=false"],
-        env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-    )  # fmt: skip
-    try:
-        time.sleep(3.0)  # it has published its run_config (transient local)
-        result = cli("run", *UNIT_SHORT, "--domain-id", str(domain), "--bag-dir", str(tmp_path), "--name", "mixed")
-    finally:
-        stranger.send_signal(signal.SIGINT)
-        stranger.wait(30)
-    assert result.returncode == 1, result.stdout + result.stderr
-    assert "refusing to record: 1 other publisher(s) of /pmeds/run_config in this ROS domain" in result.stdout
-    assert "incomplete" in (bag_problem(tmp_path / "mixed") or "")

@@ -68,6 +68,7 @@ class RecorderNode(RigNode):
         self.final_metrics = self.done_status = False
         self.problem: str | None = None
         self.lost = False  # the problem is lost data (not an interrupt)
+        self.configs = 0  # run_config messages: one per run
         self.count = 0
         required = [s for s, t in zip(self.data, RECORDED, strict=True) if t not in OPTIONAL]
         self.ready_when_connected([], required, 0)
@@ -85,7 +86,11 @@ class RecorderNode(RigNode):
         self.writer.write(self.connections[topic], stamp, data)
         self.count += 1
         try:
-            if topic in self.blocks:
+            if topic is RUN_CONFIG:
+                self.configs += 1
+                if self.configs > 1:
+                    self.refuse("a second run_config arrived")
+            elif topic in self.blocks:
                 self.blocks[topic].add(round(stamp / self.h_ns), self.coupling)
                 self.progress.processed(self.recorded_up_to())
             elif topic is TRACK_EXCITATION:
@@ -101,13 +106,17 @@ class RecorderNode(RigNode):
 
     def report_ready(self) -> None:
         """Ready, unless another run publishes in this domain: its messages would mix into the bag."""
-        config = self.connections[RUN_CONFIG]
-        others = self.count_publishers(config.topic) - 1
+        others = self.count_publishers(self.connections[RUN_CONFIG].topic) - 1
         if others > 0:
-            self.problem, self.lost = f"{others} other publisher(s) of {config.topic} in this ROS domain", True
-            self.get_logger().fatal(f"refusing to record: {self.problem} (another run?)")
+            self.refuse(f"{others} other publisher(s) of it")
             return
         super().report_ready()
+
+    def refuse(self, seen: str) -> None:
+        """Another run publishes in this domain (its dynamics' run_config): record nothing more."""
+        topic = self.connections[RUN_CONFIG].topic
+        self.problem, self.lost = f"another run publishes {topic} in this ROS domain ({seen})", True
+        self.get_logger().fatal(f"refusing to record: {self.problem}")
 
     def recorded_up_to(self) -> int:
         """The last step every per-block topic has recorded (its block's steps included)."""
