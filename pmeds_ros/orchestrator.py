@@ -150,7 +150,7 @@ def run(scenario: Scenario, resolved: dict[str, Any], options: RunOptions) -> Ru
         env = node_environment(domain, options.discovery_range)
         params = {
             "scenario": str(scenario_file.resolve()),
-            "expected_subscribers": "2",  # the consumer and the recorder
+            "expected_subscribers": "2",  # kept for nodes started without graph
         }
         extra = {
             "recorder": {"bag": str(bag.resolve())},
@@ -164,6 +164,7 @@ def run(scenario: Scenario, resolved: dict[str, Any], options: RunOptions) -> Ru
         if options.skyhook_gain is not None:
             extra["controller"] = {"gain": repr(float(options.skyhook_gain))}
         names = [n.name for n in NODES if not n.optional or n.name in extra]
+        params["graph"] = ",".join(names)  # each publisher waits for every node that subscribes
         start = time.perf_counter()
         nodes = [_start(n, {**params, **extra.get(n, {})}, env, run_dir, lease.fd) for n in names]
         try:

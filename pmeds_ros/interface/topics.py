@@ -40,6 +40,9 @@ class Topic:
     publisher: str  # the node that publishes it (its orchestrator key)
     content: str  # what it carries, with units
     recorded: bool = True  # written to the bag
+    # the rig's nodes that subscribe: a publisher waits for all of them (those in the run)
+    # before it may publish, or its first messages could miss one (volatile topics keep none)
+    subscribers: tuple[str, ...] = ()
 
     @property
     def path(self) -> str:
@@ -48,7 +51,13 @@ class Topic:
 
 
 CLOCK = Topic(
-    "/clock", "rosgraph_msgs/msg/Clock", DATA, "every block", "dynamics", "simulated time of the block's first step"
+    "/clock",
+    "rosgraph_msgs/msg/Clock",
+    DATA,
+    "every block",
+    "dynamics",
+    "simulated time of the block's first step",
+    subscribers=("track", "metrics", "recorder"),
 )
 UNIT_KINEMATICS = Topic(
     "unit_kinematics",
@@ -58,6 +67,7 @@ UNIT_KINEMATICS = Topic(
     "dynamics",
     "per unit: height above the smooth track (m), vertical velocity (m/s), lateral (m, m/s), "
     "velocity relative to the damping plates (m/s)",
+    subscribers=("forces", "recorder"),
 )
 TRACK_EXCITATION = Topic(
     "track_excitation",
@@ -66,6 +76,7 @@ TRACK_EXCITATION = Topic(
     "every 0.1 s, one message ahead",
     "track",
     "rows of consecutive steps x units: vertical irregularity (m, + up) and its rate (m/s), lateral (m, m/s)",
+    subscribers=("forces", "dynamics", "recorder"),
 )
 MAGNET_FORCES = Topic(
     "magnet_forces",
@@ -75,6 +86,7 @@ MAGNET_FORCES = Topic(
     "forces",
     "per unit: gap (m), lift (N) and d/dgap (N/m), drag, lateral force and damping (N s/m), "
     "end-plate damping force (N) and its slope (N s/m)",
+    subscribers=("dynamics", "recorder"),
 )
 VEHICLE_STATE = Topic(
     "vehicle_state",
@@ -84,6 +96,7 @@ VEHICLE_STATE = Topic(
     "dynamics",
     "rows = the block's steps: generalised coordinates from trim (m or rad), velocities, accelerations, "
     "every unit's gap (m)",
+    subscribers=("metrics", "recorder"),
 )
 CONTROL_COMMAND = Topic(
     "control_command",
@@ -92,6 +105,7 @@ CONTROL_COMMAND = Topic(
     "every block, from a controller",
     "controller",
     "per unit: actuator force (N, + pushing the magnet up) for step `step`",
+    subscribers=("dynamics", "recorder"),
 )
 RIDE_METRICS = Topic(
     "ride_metrics",
@@ -101,6 +115,7 @@ RIDE_METRICS = Topic(
     "metrics",
     "per measuring point: Sperling W vertical and lateral, RMS and peak acceleration (m/s^2), "
     "max displacement (m), Wb / Wd weighted RMS (m/s^2)",
+    subscribers=("recorder",),
 )
 RUN_CONFIG = Topic(
     "run_config",
@@ -109,6 +124,7 @@ RUN_CONFIG = Topic(
     "once",
     "dynamics",
     "the full resolved scenario (YAML), seed, time step, coupling steps, DOF and unit names",
+    subscribers=("recorder",),
 )
 RUN_STATUS = Topic(
     "run_status",
@@ -117,6 +133,7 @@ RUN_STATUS = Topic(
     "10 Hz of simulated time",
     "dynamics",
     "step, state (STARTING/RUNNING/DONE/FAILED), real-time factor, rejected commands",
+    subscribers=("recorder",),
 )
 
 CONSUMER_PROGRESS = Topic(
@@ -127,6 +144,7 @@ CONSUMER_PROGRESS = Topic(
     "metrics and recorder",
     "the last step a consumer has processed (flow control: the dynamics waits when it is CREDIT_BLOCKS behind)",
     recorded=False,
+    subscribers=("dynamics",),
 )
 # Flow control: the dynamics integrates a block only while the slowest consumer has
 # processed every step up to CREDIT_BLOCKS blocks before it, and consumers report every

@@ -53,18 +53,19 @@ def step_of(t: Time, time_step_ns: int) -> int:
     return round((int(t.sec) * 1_000_000_000 + int(t.nanosec)) / time_step_ns)
 
 
-def connected(publishers: Sequence[Publisher], subscriptions: Sequence[Subscription], minimum: int) -> bool:
-    """True once every publisher has >= `minimum` matched subscriptions and every
+def connected(publishers: Sequence[tuple[Publisher, int]], subscriptions: Sequence[Subscription]) -> bool:
+    """True once every (publisher, minimum) has >= minimum matched subscriptions and every
     subscription >= 1 matched publisher."""
-    return all(p.get_subscription_count() >= minimum for p in publishers) and all(
+    return all(p.get_subscription_count() >= minimum for p, minimum in publishers) and all(
         s.get_publisher_count() >= 1 for s in subscriptions
     )
 
 
 class RigNode(Node):
-    """A node of the rig, in the rig's namespace (topics.NAMESPACE), with the common read-only parameters
-    `scenario` (the resolved scenario YAML it runs) and `expected_subscribers` (how many
-    subscribers each of its publishers must have before it reports ready)."""
+    """A node of the rig, in the rig's namespace (topics.NAMESPACE), with the common read-only
+    parameters `scenario` (the resolved scenario YAML it runs), `graph` (the run's nodes:
+    each publisher waits until every one of them that subscribes to its topic, by the topic
+    table, is matched) and `expected_subscribers` (the minimum without `graph`)."""
 
     def __init__(self, name: str, *, use_sim_time: bool = False) -> None:
         overrides = [Parameter("use_sim_time", value=True)] if use_sim_time else []
@@ -72,8 +73,11 @@ class RigNode(Node):
         self.data: list[Subscription] = []
         self.scenario_path = str(self.parameter("scenario", "", "the resolved scenario YAML this node runs"))
         self.expected_subscribers = int(
-            self.parameter("expected_subscribers", 1, "subscribers per publisher before the node is ready", lo=0, hi=64)
+            self.parameter("expected_subscribers", 1, "subscribers per publisher without `graph`", lo=0, hi=64)
         )
+        graph = str(self.parameter("graph", "", "the run's nodes, comma-separated (see interface.topics)"))
+        self.graph = tuple(n for n in graph.split(",") if n)
+        self.topic_of: dict[Publisher, Topic] = {}
 
     # ---- the contract with runtime.run_node -----------------------------------------------
     def data_subscriptions(self) -> list[Subscription]:
@@ -114,7 +118,18 @@ class RigNode(Node):
 
     def advertise(self, topic: Topic) -> Publisher:
         """A publisher of `topic` with the table's type and QoS."""
-        return self.create_publisher(message_class(topic.type), topic.name, qos_profile(topic.qos))
+        pub = self.create_publisher(message_class(topic.type), topic.name, qos_profile(topic.qos))
+        self.topic_of[pub] = topic
+        return pub
+
+    def subscribers_needed(self, pub: Publisher) -> int:
+        """The subscribers `pub` must have matched before its first message: every node of
+        the run that subscribes to its topic. A volatile topic keeps nothing for a reader
+        the writer has not matched yet, so publishing sooner could lose its first messages
+        (seen: the recorder missed the first track messages of a run)."""
+        if self.graph:
+            return sum(1 for n in self.topic_of[pub].subscribers if n in self.graph)
+        return self.expected_subscribers
 
     def subscribe(self, topic: Topic, callback: Callable[[Any], None], raw: bool = False) -> Subscription:
         """A data subscription of `topic` with the table's type and QoS (served by the fast loop)."""
@@ -129,13 +144,12 @@ class RigNode(Node):
     def report_ready(self) -> None:
         report(Ready(self.get_name()))
 
-    def ready_when_connected(
-        self, publishers: Sequence[Publisher], subscriptions: Sequence[Subscription], minimum: int
-    ) -> None:
-        """Poll on the wall clock until `connected`, then report readiness once."""
+    def ready_when_connected(self, publishers: Sequence[Publisher], subscriptions: Sequence[Subscription]) -> None:
+        """Poll on the wall clock until every publisher has its subscribers and every
+        subscription a publisher, then report readiness once."""
 
         def check() -> None:
-            if connected(publishers, subscriptions, minimum):
+            if connected([(p, self.subscribers_needed(p)) for p in publishers], subscriptions):
                 self.destroy_timer(timer)
                 self.report_ready()
 

@@ -130,12 +130,12 @@ class DynamicsNode(RigNode):
         self.start_requested = True
 
     def check_ready(self) -> None:
-        pubs = [self.pub_clock, self.pub_kin, self.pub_state]
+        pubs = [self.pub_clock, self.pub_kin, self.pub_state, self.pub_status]
         lockstep = self.lockstep.controller == "lockstep"
         needed = [self.sub_forces, self.sub_track] + ([self.sub_command] if lockstep else [])
         if (
             not self.announced
-            and connected(pubs, needed, self.expected_subscribers)
+            and connected([(p, self.subscribers_needed(p)) for p in pubs], needed)
             and self.controller_listens()
             and self.consumers_connected()
         ):
@@ -154,7 +154,7 @@ class DynamicsNode(RigNode):
         if self.lockstep.controller != "lockstep":
             return True
         listeners = max(self.pub_kin.get_subscription_count(), self.pub_state.get_subscription_count())
-        return bool(listeners >= self.expected_subscribers + 1)
+        return bool(listeners >= self.subscribers_needed(self.pub_kin) + 1)
 
     def consumers_connected(self) -> bool:
         """Flow control: every consumer's progress reports can reach this node."""

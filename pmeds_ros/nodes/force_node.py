@@ -34,7 +34,7 @@ class ForceNode(RigNode):
         self.sub_track = self.subscribe(TRACK_EXCITATION, self.on_track)
         self.kinematics: dict[int, UnitKinematics] = {}
         self.track = TrackBuffer()
-        self.ready_when_connected([self.pub], [self.sub_kin, self.sub_track], self.expected_subscribers)
+        self.ready_when_connected([self.pub], [self.sub_kin, self.sub_track])
         self.out = MagnetForces()
 
     def on_kinematics(self, msg: UnitKinematics) -> None:

@@ -43,8 +43,7 @@ class MetricsNode(RigNode):
         self.sub = self.subscribe(VEHICLE_STATE, self.on_state)
         self.sequence = StepSequence(VEHICLE_STATE.path)
         self.progress = ProgressReporter(self, run.coupling_steps, run.n_steps, self.ctx.time_step_ns)
-        minimum = max(0, self.expected_subscribers - 1)  # only the recorder
-        self.ready_when_connected([self.pub], [self.sub], minimum)
+        self.ready_when_connected([self.pub], [self.sub])
 
     def on_state(self, msg: VehicleState) -> None:
         first, rows = int(msg.step), int(msg.rows)

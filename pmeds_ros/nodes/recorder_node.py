@@ -71,7 +71,7 @@ class RecorderNode(RigNode):
         self.configs = 0  # run_config messages: one per run
         self.count = 0
         required = [s for s, t in zip(self.data, RECORDED, strict=True) if t not in OPTIONAL]
-        self.ready_when_connected([], required, 0)
+        self.ready_when_connected([], required)
 
     def writer_for(self, topic: Topic) -> Callable[[bytes], None]:
         def write(data: bytes) -> None:

@@ -6,8 +6,8 @@ F = -gain * (the magnet's absolute vertical velocity), acting between the magnet
 damping-plate carrier. With `run.controller: lockstep` the dynamics waits for this answer
 every block, so runs stay deterministic; with `latest` it holds whatever came last.
 
-Parameters: gain (N s/m, default 2000), expected_subscribers (readiness: the dynamics and
-the recorder). Started by `pmeds-ros run ... --start-skyhook GAIN`, or by hand in the
+Parameters: gain (N s/m, default 2000), graph or expected_subscribers (readiness, see
+nodes/base.py). Started by `pmeds-ros run ... --start-skyhook GAIN`, or by hand in the
 run's domain:  python -m pmeds_ros.nodes.skyhook_node --ros-args -p gain:=3000
 """
 
@@ -31,7 +31,7 @@ class SkyhookNode(RigNode):
         self.gain = float(self.parameter("gain", 2000.0, "skyhook gain, N s/m", lo=0.0, hi=1e9))
         self.pub = self.advertise(CONTROL_COMMAND)
         self.sub = self.subscribe(UNIT_KINEMATICS, self.on_kinematics)
-        self.ready_when_connected([self.pub], [self.sub], self.expected_subscribers)
+        self.ready_when_connected([self.pub], [self.sub])
         self.out = ControlCommand()
 
     def on_kinematics(self, msg: UnitKinematics) -> None:

@@ -45,7 +45,7 @@ class TrackNode(RigNode):
         self.span = blocks * run.coupling_steps  # steps per message
         self.pub = self.advertise(TRACK_EXCITATION)
         self.sub = self.subscribe(CLOCK, self.on_clock)
-        self.ready_when_connected([self.pub], [self.sub], self.expected_subscribers)
+        self.ready_when_connected([self.pub], [self.sub])
         self.msg = TrackExcitation()
         self.msg.header.frame_id = "track"
 
