@@ -18,15 +18,16 @@ from rosbags.rosbag2 import Reader
 from pmeds_ros.analysis.run_data import compare, load_run, offline_metrics
 from pmeds_ros.bagio import bag_problem, typestore
 from pmeds_ros.config import CONFIG_DIR
-from pmeds_ros.interface.topics import RUN_CONFIG, RUN_STATUS
+from pmeds_ros.interface.topics import CONSUMER_PROGRESS, RUN_CONFIG, RUN_STATUS
+from pmeds_ros.orchestrator import run_files
 from tests.conftest import by_topic, cli, node_pid, node_pids, start_run, wait_for_step
 
 pytestmark = pytest.mark.graph  # real node processes: the slow tier
 
 CAR = CONFIG_DIR / "vehicle.yaml"
-# 2000 blocks: without flow control a consumer paused for a few seconds falls more than
-# the topics' depth (1000 messages) behind the dynamics
-LONG_CAR = ["run.duration=20", "run.settle_time=1"]
+# 4000 blocks: the run is still going when a consumer is paused (the probe that sees step
+# 300 takes a few seconds), and a paused consumer soon falls 200 blocks behind
+LONG_CAR = ["run.duration=40", "run.settle_time=1"]
 METRICS, RECORDER = "pmeds_ros.nodes.metrics_node", "pmeds_ros.nodes.recorder_node"
 
 
@@ -52,18 +53,20 @@ def reference_car(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return folder / "car"
 
 
-def run_with_paused(tmp_path: Path, modules: tuple[str, ...], *extra: str) -> tuple[int, str, Path]:
-    """The long car run with `modules` SIGSTOPped for 4 s once it reaches step 300."""
-    run, domain = start_run(str(CAR), *LONG_CAR, *extra, "--bag-dir", str(tmp_path), "--name", "car")
+def run_with_paused(
+    tmp_path: Path, modules: tuple[str, ...], *extra: str, overrides: list[str] = LONG_CAR, seconds: float = 4.0
+) -> tuple[int, str, Path]:
+    """The car run with `modules` SIGSTOPped for `seconds` once it reaches step 300."""
+    run, domain = start_run(str(CAR), *overrides, *extra, "--bag-dir", str(tmp_path), "--name", "car")
     try:
         wait_for_step(domain, run, 300)
         pids = [node_pid(domain, m) for m in modules]
         for pid in pids:
             os.kill(pid, signal.SIGSTOP)
-        time.sleep(4.0)
+        time.sleep(seconds)
         for pid in pids:
             os.kill(pid, signal.SIGCONT)
-        out, err = run.communicate(timeout=600)
+        out, err = run.communicate(timeout=900)
     finally:
         if run.poll() is None:
             run.kill()
@@ -77,6 +80,8 @@ def test_finding_1_2_paused_consumers_lose_nothing(
     """1: the live metrics equal the offline ones; 2: the bag equals an undisturbed run's."""
     code, out, bag = run_with_paused(tmp_path, paused)
     assert code == 0, out
+    waited = (run_files(bag) / "dynamics.log").read_text()
+    assert f"waiting for {CONSUMER_PROGRESS.path}" in waited  # the pause held the run back
     assert bag_problem(bag) is None
     run = load_run(bag)
     assert compare(offline_metrics(run), run.live_metrics) == 0.0
@@ -88,7 +93,11 @@ def test_finding_1_2_paused_consumers_lose_nothing(
 
 
 def test_finding_1_without_flow_control_a_consumer_that_falls_behind_fails_the_run(tmp_path: Path) -> None:
-    code, out, bag = run_with_paused(tmp_path, (METRICS,), "--no-flow-control")
+    # 6000 blocks, paused for 8 s: whenever the pause begins (the probe that sees step 300
+    # takes a few seconds), the dynamics runs far more than 1000 blocks ahead during it
+    code, out, bag = run_with_paused(
+        tmp_path, (METRICS,), "--no-flow-control", overrides=["run.duration=60", "run.settle_time=1"], seconds=8.0
+    )
     assert code == 1, out
     # either the gap is seen when the metrics node resumes, or the run's end never reaches it
     assert ("steps" in out and "missing" in out) or "no final report" in out, out
@@ -246,10 +255,10 @@ def test_findings_6_to_8_bad_runs_stop_before_any_node_with_one_line(
 
 def test_finding_8_a_lockstep_run_without_controller_says_so(tmp_path: Path) -> None:
     result = cli(
-        "run", *UNIT_SHORT, "--controller", "lockstep", "--ready-timeout", "5", "--bag-dir", str(tmp_path), "--quiet"
-    )
+        "run", *UNIT_SHORT, "--controller", "lockstep", "--ready-timeout", "40", "--bag-dir", str(tmp_path), "--quiet"
+    )  # 40 s: time for the rig's own nodes to come up on a loaded machine
     assert result.returncode == 1
-    assert "no controller appeared within 5 s: a lockstep run waits for one that publishes" in result.stdout
+    assert "no controller appeared within 40 s: a lockstep run waits for one that publishes" in result.stdout
 
 
 BAD_BAGS = ["missing", "empty", "truncated", "no_metadata", "no_mcap"]
