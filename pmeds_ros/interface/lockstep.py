@@ -171,9 +171,13 @@ class Lockstep:
 
     def missing(self) -> Topic | None:
         """The topic whose message the current block still waits for, or None."""
+        return self._missing(self.block_track())
+
+    def _missing(self, track: UnitExcitation | None) -> Topic | None:
+        """`missing`, given the current block's track rows (looked up once per call)."""
         if self.forces is None:
             return MAGNET_FORCES
-        if self.block_track() is None:
+        if track is None:
             return TRACK_EXCITATION
         if self.controller == "lockstep" and self.step not in self.commands:
             return CONTROL_COMMAND
@@ -184,9 +188,11 @@ class Lockstep:
 
     def take(self) -> Block | None:
         """The current block, once every input is there (each is used once); else None."""
-        if self.step < 0 or self.done or self.missing() is not None:
+        if self.step < 0 or self.done:
             return None
         track, forces = self.block_track(), self.forces
+        if self._missing(track) is not None:
+            return None
         assert track is not None and forces is not None
         command = self.commands.pop(self.step) if self.controller == "lockstep" else self.latest
         self.forces = None
