@@ -6,13 +6,15 @@ import csv
 import itertools
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from pmeds_ros.config import load_electromagnetics
 from pmeds_ros.physics.constants import STANDARD_GRAVITY
-from pmeds_ros.physics.electromagnetics.heave_dynamics import heave_damping_limit
+from pmeds_ros.physics.electromagnetics.heave_dynamics import heave_damping_limit, heave_nodes
 from pmeds_ros.physics.electromagnetics.levitation import track_forces
 from pmeds_ros.physics.electromagnetics.model import Electromagnetics
+from pmeds_ros.physics.electromagnetics.sway_dynamics import plate_sway_damping_limit
 from tests.conftest import cli, replace_array
 
 
@@ -68,3 +70,22 @@ def test_design_heave_figure_is_the_heave_damping_against_speed(tmp_path: Path) 
         c_lift, _ = heave_damping_limit(model.array, model.track.plate(), model.design_gap, speed)
         assert row[column] == pytest.approx(c_lift, rel=1e-6)
     assert table[0][column] > 0 > table[-1][column]
+
+
+def test_design_sway_figure_is_the_sway_damping_against_speed(tmp_path: Path) -> None:
+    """`design --only sway`: the figure and table of c_Y against speed, the physics core's
+    values (tested in test_sway_dynamics); negative at operating speed."""
+    out = tmp_path / "design"
+    result = cli("design", "--only", "sway", "--out", str(out), "--quiet")
+    assert result.returncode == 0, result.stderr
+    assert "c_Y = " in result.stdout
+    assert (out / "sway_damping_vs_speed.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    rows = list(csv.reader((out / "sway_damping_vs_speed.csv").open()))
+    header, table = rows[0], [[float(x) for x in r] for r in rows[1:]]
+    model = load_electromagnetics()
+    column = header.index(f"gap {model.design_gap * 1e3:g} mm")
+    nodes = heave_nodes(model.array, 0.015, model.spectral)
+    for row in (table[0], table[-1]):
+        c_sway = plate_sway_damping_limit(nodes, model.track.plate(), np.array([model.design_gap]), np.array([row[0]]))
+        assert row[column] == pytest.approx(float(c_sway[0, 0]), rel=1e-5)  # the CSV keeps 6 digits
+    assert table[-1][column] < 0

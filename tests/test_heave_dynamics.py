@@ -9,7 +9,6 @@ import math
 import numpy as np
 import pytest
 
-from pmeds_ros.physics.arrays import ComplexArray
 from pmeds_ros.physics.constants import MU0
 from pmeds_ros.physics.electromagnetics.conductor import Plate, thin_plate_characteristic_speed
 from pmeds_ros.physics.electromagnetics.halbach import HalbachArray
@@ -23,6 +22,7 @@ from pmeds_ros.physics.electromagnetics.heave_dynamics import (
 from pmeds_ros.physics.electromagnetics.levitation import image_lift, track_forces
 from pmeds_ros.physics.electromagnetics.plate_forces import SpectralNodes, plate_force_map, plate_forces
 from pmeds_ros.physics.electromagnetics.spectral import SpectralGrid
+from tests.eddy_time_domain import time_domain_response
 
 BODY_MODE = 2.0 * math.pi * 2.5  # rad/s
 MAGNET_MODE = 2.0 * math.pi * 29.0  # rad/s
@@ -153,82 +153,6 @@ def test_thin_sheet_damping_changes_sign_at_the_characteristic_speed(array: Halb
 # --- 4. an independent time-domain calculation ----------------------------------------------------
 
 
-def time_domain_heave(
-    k: float,
-    b0: float,
-    plate: Plate,
-    gap: float,
-    speed: float,
-    omega: float,
-    dz: float,
-    n_depth: int = 200,
-    steps_per_period: int = 400,
-) -> tuple[complex, complex, float, float]:
-    """K_L, K_D (N/m^3) and the steady lift and drag (Pa) of one harmonic, by integrating
-    the eddy currents in time; no reflection coefficient, no sidebands, no linearisation.
-
-    In the array's frame (moving along x, not in heave) the plate, -b < z < 0, moves at
-    V = -speed and the vector potential A_y = Re(A(z, t) e^{j k x}) obeys
-        mu0 sigma (dA/dt + j k V A) = A'' - k^2 A
-    with A' = k A at z = -b (only a field decaying downwards below) and A' + k A = 2 k A_s(t)
-    at z = 0 (the incident field A_s e^{k z} plus one reflected upwards), where
-    A_s = b0 e^{-k g(t)} / (j k) and g(t) = gap + dz cos(w t), exactly. Second differences
-    on n_depth cells with ghost nodes, Crank-Nicolson in time from the steady state at
-    `gap` over enough periods for the slowest plate mode to decay by e^-30. The force on
-    the array is minus the Lorentz force of the incident field on the plate currents
-    J = -(A'' - k^2 A) / mu0: lift = integral Re(J conj Bx) / 2 dz, drag = integral
-    Re(J conj Bz) / 2 dz, Bx = -k A_s e^{k z}, Bz = j k A_s e^{k z}. K = -(first Fourier
-    coefficient of the force over the last period) / dz.
-    """
-    b, alpha = plate.thickness, MU0 * plate.conductivity
-    h = b / n_depth
-    z = np.linspace(-b, 0.0, n_depth + 1)
-    second = (np.diag(np.full(n_depth, 1.0), 1) + np.diag(np.full(n_depth, 1.0), -1) - 2.0 * np.eye(n_depth + 1)) / h**2
-    second[0, :2] = [(-2.0 - 2.0 * h * k) / h**2, 2.0 / h**2]  # ghost node from A' = k A
-    second[-1, -2:] = [2.0 / h**2, (-2.0 - 2.0 * h * k) / h**2]  # ghost node from A' = 2 k A_s - k A
-    source_row = np.zeros(n_depth + 1)
-    source_row[-1] = 4.0 * k / h  # A'' at z = 0 gets (4 k / h) A_s from the ghost node
-    laplace = second - k * k * np.eye(n_depth + 1)
-    system = laplace / alpha - 1j * k * (-speed) * np.eye(n_depth + 1)  # dA/dt = system A + forcing A_s
-    forcing = source_row / alpha
-
-    def a_source(t: float) -> complex:
-        return b0 * math.exp(-k * (gap + dz * math.cos(omega * t))) / (1j * k)
-
-    quadrature = np.full(n_depth + 1, h)
-    quadrature[[0, -1]] = 0.5 * h
-
-    def forces(a: ComplexArray, a_s: complex) -> tuple[float, float]:
-        current = -(laplace @ a + source_row * a_s) / MU0
-        bx, bz = -k * a_s * np.exp(k * z), 1j * k * a_s * np.exp(k * z)
-        lift = 0.5 * float(np.sum(quadrature * np.real(current * np.conj(bx))))
-        drag = 0.5 * float(np.sum(quadrature * np.real(current * np.conj(bz))))
-        return lift, drag
-
-    a_steady = b0 * math.exp(-k * gap) / (1j * k)
-    a = np.linalg.solve(system, -forcing * a_steady)
-    steady = forces(a, a_steady)
-    period = 2.0 * math.pi / omega
-    dt = period / steps_per_period
-    slowest = -float(np.max(np.linalg.eigvals(system).real))  # 1/s
-    n_periods = math.ceil(30.0 / (slowest * period)) + 1
-    eye = np.eye(n_depth + 1)
-    implicit = eye - 0.5 * dt * system
-    step = np.linalg.solve(implicit, eye + 0.5 * dt * system)
-    kick = np.linalg.solve(implicit, 0.5 * dt * forcing)
-    n_steps = n_periods * steps_per_period
-    a_prev = a_source(0.0)
-    first = np.zeros(2, dtype=complex)
-    for i in range(1, n_steps + 1):
-        a_next = a_source(i * dt)
-        a = step @ a + kick * (a_prev + a_next)
-        a_prev = a_next
-        if i > n_steps - steps_per_period:  # the last period, rectangle rule (periodic)
-            first += np.array(forces(a, a_next)) * np.exp(-1j * omega * i * dt)
-    first *= 2.0 / steps_per_period
-    return complex(-first[0] / dz), complex(-first[1] / dz), steady[0], steady[1]
-
-
 @pytest.mark.parametrize(
     "speed,omega", [(5.0, BODY_MODE), (5.0, MAGNET_MODE), (20.0, MAGNET_MODE), (50.0, BODY_MODE), (110.0, MAGNET_MODE)]
 )
@@ -237,12 +161,13 @@ def test_time_domain_eddy_currents(track: Plate, speed: float, omega: float) -> 
     gap, heaving by 1 um: stiffness and damping each within 2 % of their own value."""
     b0, gap, dz = 0.6, 0.019, 1e-6
     nodes = one_harmonic(K1, b0)
-    td_lift, td_drag, steady_lift, steady_drag = time_domain_heave(K1, b0, track, gap, speed, omega, dz)
+    td = time_domain_response(K1, 0.0, b0, track, gap, speed, omega, heave=dz)
+    td_lift, td_drag = -td.lift / dz, -td.drag / dz
     lift, drag = single(nodes, track, gap, speed, omega)
     # the solver first reproduces the steady forces of the reflection-coefficient model
     normal, resistance, _ = plate_forces(nodes, track, gap, speed)
-    assert steady_lift == pytest.approx(normal, rel=1e-4)
-    assert steady_drag == pytest.approx(resistance, rel=1e-4)
+    assert td.steady_lift == pytest.approx(normal, rel=1e-4)
+    assert td.steady_drag == pytest.approx(resistance, rel=1e-4)
     assert td_lift.real == pytest.approx(lift.real, rel=0.02)
     assert td_lift.imag == pytest.approx(lift.imag, rel=0.02)
     assert td_drag.real == pytest.approx(drag.real, rel=0.02)

@@ -16,7 +16,7 @@ from pmeds_ros.design.studies import DesignStudies, Study
 
 T = TypeVar("T")
 
-STUDY_GROUPS = ("blocks", "magnet", "plate", "conductivity", "gap", "heave")
+STUDY_GROUPS = ("blocks", "magnet", "plate", "conductivity", "gap", "heave", "sway")
 
 
 HELP = "reproduce the seed's electromagnetic design studies (Figs 3-13) as PNG plots, CSV tables and a summary"
@@ -24,7 +24,7 @@ DESCRIPTION = (
     "Reproduce the seed's design studies: damping force versus magnet size (Figs 3-4), the "
     "levitation-to-damping ratio under the load constraint (Fig 5), damping force versus speed, plate thickness, "
     "conductivity, temperature and gap (Figs 6-13), the lift per block count, and the lift's heave damping "
-    "against speed. Prints where each optimum lies."
+    "and the lateral force's sway damping against speed. Prints where each optimum lies."
 )
 
 
@@ -41,7 +41,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         action="append",
         help="run only these study groups (repeatable): blocks = capacity per block count; magnet = Figs 3-5; "
         "plate = Figs 6-8; conductivity = Figs 9-11; gap = Figs 12-13; heave = the lift's heave damping against "
-        "speed (not a seed figure). Default: all",
+        "speed; sway = the lateral force's sway damping against speed (neither is a seed figure). Default: all",
     )
     parser.add_argument("--quiet", action="store_true", help="no progress bars")
 
@@ -71,6 +71,8 @@ def execute(args: argparse.Namespace) -> int:
         results.extend(studies.gap())
     if "heave" in groups:
         results.append(studies.heave_damping())
+    if "sway" in groups:
+        results.append(studies.sway_damping())
     key = studies.key_numbers()
     args.out.mkdir(parents=True, exist_ok=True)
     lines = [

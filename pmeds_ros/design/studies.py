@@ -24,6 +24,7 @@ from pmeds_ros.physics.electromagnetics.heave_dynamics import heave_nodes, plate
 from pmeds_ros.physics.electromagnetics.levitation import track_forces
 from pmeds_ros.physics.electromagnetics.model import Electromagnetics
 from pmeds_ros.physics.electromagnetics.plate_forces import SpectralNodes, plate_force_map, plate_forces
+from pmeds_ros.physics.electromagnetics.sway_dynamics import plate_sway_damping_limit
 
 T = TypeVar("T")
 
@@ -414,28 +415,51 @@ class DesignStudies:
         )
         return [fig12, fig13]
 
-    # ---- heave damping of the levitation (issue 10; not a seed figure) ----------------------
+    # ---- the levitation's response to heave and sway (issue 10; not seed figures) -----------
     def heave_damping(self) -> Study:
         """The lift's heave damping coefficient c_L (N s/m, omega -> 0, `heave_dynamics`) of
         the magnet unit over the track plate against speed, at the design gap and two others."""
+        return self._damping_against_speed(
+            "heave_damping_vs_speed",
+            "Heave damping of the lift against speed (negative: it feeds heave motion)",
+            "heave damping coefficient c_L (N s/m)",
+            "c_L",
+            lambda nodes, plate, gaps, speeds: plate_heave_damping_limit(nodes, plate, gaps, speeds)[0],
+        )
+
+    def sway_damping(self) -> Study:
+        """The lateral force's sway damping coefficient c_Y (N s/m, omega -> 0,
+        `sway_dynamics`; the tabulated lateral damping), as `heave_damping`."""
+        return self._damping_against_speed(
+            "sway_damping_vs_speed",
+            "Sway damping of the lateral force against speed (negative: it feeds sway motion)",
+            "sway damping coefficient c_Y (N s/m)",
+            "c_Y",
+            plate_sway_damping_limit,
+        )
+
+    def _damping_against_speed(
+        self,
+        name: str,
+        title: str,
+        label: str,
+        symbol: str,
+        coefficient: Callable[[SpectralNodes, Plate, FloatArray, FloatArray], FloatArray],
+    ) -> Study:
+        """`coefficient(nodes, plate, gaps, speeds)` (N s/m, shape (ng, nv)) against speed at
+        the design gap, 15 and 20 mm, on the graded nodes of the motion response."""
         m = self.model
         gaps = np.array([m.design_gap, 0.015, 0.020])
         speeds = np.concatenate([np.linspace(0.5, 20.0, 40), np.linspace(21.0, 150.0, 44)])
-        nodes = heave_nodes(m.array, float(gaps.min()), self.grid)
-        c_lift, _ = plate_heave_damping_limit(nodes, m.track.plate(), gaps, speeds)
+        values = coefficient(heave_nodes(m.array, float(gaps.min()), self.grid), m.track.plate(), gaps, speeds)
         study = Study(
-            "heave_damping_vs_speed",
-            "Heave damping of the lift against speed (negative: it feeds heave motion)",
-            "speed (m/s)",
-            "heave damping coefficient c_L (N s/m)",
-            speeds,
-            {f"gap {g * 1e3:g} mm": c_lift[i] for i, g in enumerate(gaps)},
+            name, title, "speed (m/s)", label, speeds, {f"gap {g * 1e3:g} mm": values[i] for i, g in enumerate(gaps)}
         )
-        c = c_lift[0]
+        c = values[0]
         crossing = speeds[int(np.argmax(c < 0.0))] if np.any(c < 0.0) else float("nan")
         at = {v: float(np.interp(v, speeds, c)) for v in (5.0, 50.0, 80.0, 110.0)}
         study.findings.append(
-            f"at the design gap ({m.design_gap * 1e3:g} mm): c_L = "
+            f"at the design gap ({m.design_gap * 1e3:g} mm): {symbol} = "
             + ", ".join(f"{value:.4g} N s/m at {v:g} m/s" for v, value in at.items())
             + f"; it turns negative near {crossing:.1f} m/s and stays negative above"
         )

@@ -113,3 +113,10 @@ def reflection_coefficient_slope(s: FloatArray, kv: FloatArray, plate: Plate) ->
     dnumerator = (1.0 - e) - d * de
     result: ComplexArray = (dnumerator * denominator - numerator * ddenominator) / denominator**2
     return result
+
+
+def reflection_coefficient_frequency_slope(s: FloatArray, kv: FloatArray, plate: Plate) -> ComplexArray:
+    """dR/dOmega, s (per rad/s), at the plate-frame angular frequency Omega = `kv` (shapes as
+    `reflection_coefficient`): `reflection_coefficient_slope` times dd/dOmega = -j mu0 sigma."""
+    result: ComplexArray = reflection_coefficient_slope(s, kv, plate) * (-1j * MU0 * plate.conductivity)
+    return result

@@ -27,8 +27,9 @@ from pmeds_ros.physics.electromagnetics.end_damping import end_damping_map
 from pmeds_ros.physics.electromagnetics.heave_dynamics import heave_nodes, plate_heave_damping_limit
 from pmeds_ros.physics.electromagnetics.levitation import track_force_map
 from pmeds_ros.physics.electromagnetics.model import Electromagnetics
+from pmeds_ros.physics.electromagnetics.sway_dynamics import plate_sway_damping_limit
 
-MODEL_VERSION = 3  # bump when the physics changes what a table holds
+MODEL_VERSION = 4  # bump when the physics changes what a table holds
 _HERMITE = np.array([[1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [-3.0, 3.0, -2.0, -1.0], [2.0, -2.0, 1.0, 1.0]])
 TRACK_CHANNELS = ("lift", "drag", "lateral_damping", "heave_damping")
 _POWERS = np.arange(4.0)
@@ -140,7 +141,8 @@ class UnitForces:
     """Forces on n magnet units and their local derivatives, each shape (n,).
 
     lift: N, +z, at constant gap. drag: N, against the travel. lateral_damping: N s/m
-    (lateral force is -lateral_damping * lateral velocity). heave_damping: N s/m, the lift's
+    (lateral force is -lateral_damping * lateral velocity; the sway response of
+    `sway_dynamics`, omega -> 0). heave_damping: N s/m, the lift's
     response to the gap's rate (`heave_dynamics`, omega -> 0): the lift is
     lift - heave_damping * gap rate; negative above a few m/s. damping: N, vertical force
     of the damping plates on the magnet (opposes the relative velocity; zeros without
@@ -263,6 +265,8 @@ def build_tables(model: Electromagnetics, progress: Callable[[int, int], None] |
     data: dict[str, FloatArray] = {name: np.concatenate([p[name] for p in parts], axis=1) for name in parts[0]}
     nodes = heave_nodes(model.array, float(gaps.min()), model.spectral)
     data["heave_damping"], _ = plate_heave_damping_limit(nodes, plate, gaps, speeds)
+    # on the graded nodes, like the heave damping: the uniform ones were 2 % off at 110 m/s
+    data["lateral_damping"] = plate_sway_damping_limit(nodes, plate, gaps, speeds)
     # the lateral and heave damping's derivatives: second-order differences (secondary channels)
     for channel in ("lateral_damping", "heave_damping"):
         data[channel + "_dgap"] = np.gradient(data[channel], gaps, axis=0)

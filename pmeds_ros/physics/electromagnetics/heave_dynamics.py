@@ -40,7 +40,11 @@ import numpy as np
 
 from pmeds_ros.physics.arrays import ComplexArray, FloatArray
 from pmeds_ros.physics.constants import MU0
-from pmeds_ros.physics.electromagnetics.conductor import Plate, reflection_coefficient, reflection_coefficient_slope
+from pmeds_ros.physics.electromagnetics.conductor import (
+    Plate,
+    reflection_coefficient,
+    reflection_coefficient_frequency_slope,
+)
 from pmeds_ros.physics.electromagnetics.halbach import HalbachArray
 from pmeds_ros.physics.electromagnetics.levitation import DEFAULT_GRID, track_nodes
 from pmeds_ros.physics.electromagnetics.plate_forces import SpectralNodes
@@ -155,7 +159,7 @@ def plate_heave_damping_limit(
 ) -> tuple[FloatArray, FloatArray]:
     """The heave damping coefficients at w -> 0, lim Im K / w, N s/m, each shape (ng, nv).
 
-    From the exact derivative dR/dOmega (`conductor.reflection_coefficient_slope`):
+    From the exact derivative dR/dOmega (`conductor.reflection_coefficient_frequency_slope`):
     c_L = -(1/mu0) sum w_n |B|^2 s Im dR/dOmega, c_D = -(1/mu0) sum w_n |B|^2 k_par Re dR/dOmega.
     Arguments as `plate_heave_stiffness`."""
     gaps = np.atleast_1d(np.asarray(gaps, dtype=float))
@@ -166,10 +170,7 @@ def plate_heave_damping_limit(
         sl = slice(start, start + _CHUNK)
         s, kp = nodes.s[sl], nodes.k_par[sl]
         decay = (nodes.weight[sl] * nodes.power[sl])[None, :] * np.exp(-2.0 * np.outer(gaps, s))
-        # dR/dOmega = dR/dd * dd/dOmega, d = -j mu0 sigma Omega
-        slope = reflection_coefficient_slope(s[:, None], -np.outer(kp, speeds), plate) * (
-            -1j * MU0 * plate.conductivity
-        )
+        slope = reflection_coefficient_frequency_slope(s[:, None], -np.outer(kp, speeds), plate)
         c_lift -= decay @ (s[:, None] * slope.imag)
         c_drag -= decay @ (kp[:, None] * slope.real)
     return c_lift / MU0, c_drag / MU0
