@@ -11,11 +11,12 @@ from typing import Any
 
 import numpy as np
 import yaml
+from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
 from rosbags.rosbag2 import Reader, ReaderError
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 from rosbags.typesys.store import Typestore
 
-from pmeds_ros.interface.topics import RIDE_METRICS, RUN_STATUS, VEHICLE_STATE
+from pmeds_ros.interface.topics import RIDE_METRICS, RUN_STATUS, VEHICLE_STATE, Topic
 from pmeds_ros.physics.arrays import FloatArray, IntArray
 from pmeds_ros.physics.ride.metrics import METRIC_FIELDS
 
@@ -30,6 +31,40 @@ def typestore() -> Typestore:
         types.update(get_types_from_msg(path.read_text(), f"pmeds_msgs/msg/{path.stem}"))
     store.register(types)
     return store
+
+
+ROS_DISTRO = "jazzy"  # metadata.yaml's ros_distro: the nodes and messages are Jazzy's
+_INFINITE = QosTime(9_223_372_036, 854_775_807)  # RMW_DURATION_INFINITE, as rosbag2 writes it
+
+
+def offered_qos(topic: Topic) -> Qos:
+    """The QoS the rig's publishers offer on `topic` (`nodes.base.qos_profile` of the topic
+    table; no deadline, lifespan or lease), for the bag's offered_qos_profiles: what
+    `ros2 bag play` replays with, so that the transient-local topics stay transient local."""
+    durability = QosDurability.TRANSIENT_LOCAL if topic.qos.latched else QosDurability.VOLATILE
+    return Qos(
+        QosHistory.KEEP_LAST,
+        topic.qos.depth,
+        QosReliability.RELIABLE,
+        durability,
+        _INFINITE,
+        _INFINITE,
+        QosLiveliness.AUTOMATIC,
+        _INFINITE,
+        False,
+    )
+
+
+def set_ros_distro(bag: Path) -> None:
+    """Write ROS_DISTRO into a closed bag's metadata.yaml (rosbags writes "rosbags")."""
+    path = bag / "metadata.yaml"
+    text = path.read_text()
+    written = text.replace("  ros_distro: rosbags\n", f"  ros_distro: {ROS_DISTRO}\n")
+    if written.count(f"  ros_distro: {ROS_DISTRO}\n") != 1:
+        raise ValueError(f"{path}: expected one ros_distro line, found none to set")
+    tmp = path.with_suffix(".yaml.tmp")
+    tmp.write_text(written)
+    tmp.replace(path)
 
 
 def stamp_ns(data: bytes | memoryview) -> int:

@@ -3,6 +3,7 @@ discovery and a ROS domain of their own (held by the run's orchestrator)."""
 
 from __future__ import annotations
 
+import ast
 import dataclasses
 import os
 import signal
@@ -12,6 +13,7 @@ import time
 from collections import defaultdict
 from collections.abc import Iterator
 from pathlib import Path
+from types import SimpleNamespace
 from typing import Any
 
 # the nodes run single-threaded BLAS (orchestrator); so does the monolithic reference here,
@@ -103,6 +105,44 @@ def stop(process: subprocess.Popen[str], timeout: float = 120.0) -> tuple[str, s
         pytest.fail(
             f"the process did not stop within {timeout:g} s of SIGINT; it printed:\n{out[-2000:]}\n{err[-2000:]}"
         )
+
+
+def _parameter_probe(domain: int, body: str) -> list[str]:
+    """Run `body` in a fresh rclpy process of domain `domain` with node `n` and parameter
+    client `c` (made by the body's first line's target); its printed lines."""
+    code = "import rclpy\nfrom rclpy.parameter import Parameter, parameter_value_to_python\n"
+    code += "from rclpy.parameter_client import AsyncParameterClient\nrclpy.init(); n = rclpy.create_node('probe')\n"
+    code += body
+    env = {**os.environ, "ROS_DOMAIN_ID": str(domain)}
+    result = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=90, check=False
+    )
+    assert result.returncode == 0, result.stderr
+    return result.stdout.strip().splitlines()
+
+
+def get_parameter(domain: int, node: str, name: str) -> Any:
+    """A node's parameter through the ROS parameter service (what `ros2 param get` does)."""
+    lines = _parameter_probe(
+        domain,
+        f"c = AsyncParameterClient(n, '{node}'); c.wait_for_services(20.0)\n"
+        f"f = c.get_parameters(['{name}']); rclpy.spin_until_future_complete(n, f, timeout_sec=20.0)\n"
+        "print(repr(parameter_value_to_python(f.result().values[0])))\n",
+    )
+    return ast.literal_eval(lines[-1])
+
+
+def set_parameter(domain: int, node: str, name: str, value: Any) -> SimpleNamespace:
+    """The result of setting a node's parameter (what `ros2 param set` does): successful
+    and reason."""
+    lines = _parameter_probe(
+        domain,
+        f"c = AsyncParameterClient(n, '{node}'); c.wait_for_services(20.0)\n"
+        f"f = c.set_parameters([Parameter('{name}', value={value!r})])\n"
+        "rclpy.spin_until_future_complete(n, f, timeout_sec=20.0)\n"
+        "r = f.result().results[0]; print(r.successful); print(repr(r.reason))\n",
+    )
+    return SimpleNamespace(successful=lines[-2] == "True", reason=ast.literal_eval(lines[-1]))
 
 
 def by_topic(bag: Path, topics: list[str] | None = None) -> dict[str, list[Any]]:

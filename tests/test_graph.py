@@ -3,14 +3,10 @@ the monolithic reference, bit-identical reruns, watching a live run."""
 
 from __future__ import annotations
 
-import os
 import re
-import subprocess
-import sys
 import time
 from collections import defaultdict
 from pathlib import Path
-from types import SimpleNamespace
 from typing import Any
 
 import numpy as np
@@ -28,7 +24,7 @@ from pmeds_ros.physics.electromagnetics.force_tables import load_tables
 from pmeds_ros.physics.electromagnetics.magnet_forces import ForceSample
 from pmeds_ros.physics.simulation.monolithic import advance_block, block_rows, simulate, stepper
 from pmeds_ros.physics.track.irregularity import UnitExcitation
-from tests.conftest import by_topic, cli, start_run, stop
+from tests.conftest import by_topic, cli, get_parameter, set_parameter, start_run, stop
 
 pytestmark = pytest.mark.graph  # real node processes: the slow tier
 
@@ -218,7 +214,7 @@ def test_watch_a_live_run_with_topic_echo_and_parameters(tmp_path: Path) -> None
         assert docs[1]["step"] == docs[0]["step"] + rows
         listing = cli("topic", "list", "--domain-id", str(domain), timeout=60)
         assert "/pmeds/magnet_forces [pmeds_msgs/msg/MagnetForces]" in listing.stdout
-        assert parameter(domain, f"{NAMESPACE}/forces", "expected_subscribers") == 2
+        assert get_parameter(domain, f"{NAMESPACE}/forces", "expected_subscribers") == 2
         refused = set_parameter(domain, f"{NAMESPACE}/forces", "expected_subscribers", 5)
         assert not refused.successful and "read-only" in refused.reason, refused  # as `ros2 param set` sees it
     finally:
@@ -226,45 +222,6 @@ def test_watch_a_live_run_with_topic_echo_and_parameters(tmp_path: Path) -> None
     assert run.returncode == 130, out + err
     messages = by_topic(tmp_path / "live")  # readable after the interrupt
     assert len(messages["/pmeds/vehicle_state"]) > 3
-
-
-def parameter(domain: int, node: str, name: str) -> Any:
-    """A node's parameter through the ROS parameter service (what `ros2 param get` does)."""
-    code = (
-        "import rclpy, sys\n"
-        "from rclpy.parameter_client import AsyncParameterClient\n"
-        "rclpy.init(); n = rclpy.create_node('probe')\n"
-        f"c = AsyncParameterClient(n, '{node}'); c.wait_for_services(20.0)\n"
-        f"f = c.get_parameters(['{name}']); rclpy.spin_until_future_complete(n, f, timeout_sec=20.0)\n"
-        "print(f.result().values[0].integer_value)\n"
-    )
-    env = {**os.environ, "ROS_DOMAIN_ID": str(domain)}
-    result = subprocess.run(
-        [sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=90, check=False
-    )
-    assert result.returncode == 0, result.stderr
-    return int(result.stdout.strip().splitlines()[-1])
-
-
-def set_parameter(domain: int, node: str, name: str, value: int) -> Any:
-    """The result of setting a node's integer parameter (what `ros2 param set` does)."""
-    code = (
-        "import rclpy\n"
-        "from rclpy.parameter import Parameter\n"
-        "from rclpy.parameter_client import AsyncParameterClient\n"
-        "rclpy.init(); n = rclpy.create_node('probe')\n"
-        f"c = AsyncParameterClient(n, '{node}'); c.wait_for_services(20.0)\n"
-        f"f = c.set_parameters([Parameter('{name}', value={value})])\n"
-        "rclpy.spin_until_future_complete(n, f, timeout_sec=20.0)\n"
-        "r = f.result().results[0]; print(r.successful); print(r.reason)\n"
-    )
-    env = {**os.environ, "ROS_DOMAIN_ID": str(domain)}
-    result = subprocess.run(
-        [sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=90, check=False
-    )
-    assert result.returncode == 0, result.stderr
-    successful, reason = result.stdout.strip().splitlines()[-2:]
-    return SimpleNamespace(successful=successful == "True", reason=reason)
 
 
 def test_orchestrator_names_the_node_that_failed(tmp_path: Path) -> None:

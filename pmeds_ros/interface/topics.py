@@ -12,6 +12,7 @@ from dataclasses import dataclass
 from typing import Literal
 
 NAMESPACE = "/pmeds"
+FRAME = "world"  # frame_id of every header: fixed on the smooth guideway, x forward, y left, z up (REP 103/105)
 DATA_DEPTH = 1000  # keep-last depth of data topics: deep enough for a slow subscriber to catch up
 REPORT_DEPTH = 1000  # keep-last depth of the latched reports: every interim ride report of a run stays
 

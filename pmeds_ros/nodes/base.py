@@ -25,7 +25,7 @@ from rclpy.timer import Timer
 
 from pmeds_ros.interface.exit_codes import ExitCode
 from pmeds_ros.interface.status import Ready, report
-from pmeds_ros.interface.topics import CONSUMER_PROGRESS, NAMESPACE, PROGRESS_BLOCKS, Qos, Topic
+from pmeds_ros.interface.topics import CONSUMER_PROGRESS, FRAME, NAMESPACE, PROGRESS_BLOCKS, Qos, Topic
 
 
 def qos_profile(qos: Qos) -> QoSProfile:
@@ -169,6 +169,7 @@ class ProgressReporter:
         self.next = self.every
         self.msg = ConsumerProgress()
         self.msg.consumer = node.get_name()
+        self.msg.header.frame_id = FRAME
 
     def processed(self, step: int) -> None:
         """Every step up to `step` has been processed."""

@@ -30,6 +30,8 @@ from pmeds_msgs.msg import (
     UnitKinematics,
     VehicleState,
 )
+from rcl_interfaces.msg import SetParametersResult
+from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
 
 from pmeds_ros.interface.convert import fill, pack, unpack, values
@@ -41,6 +43,7 @@ from pmeds_ros.interface.topics import (
     CONSUMER_PROGRESS,
     CONTROL_COMMAND,
     CREDIT_BLOCKS,
+    FRAME,
     MAGNET_FORCES,
     RUN_CONFIG,
     RUN_STATUS,
@@ -64,10 +67,27 @@ from pmeds_ros.physics.vehicles.vehicle import unit_kinematics
 class DynamicsNode(RigNode):
     def __init__(self) -> None:
         super().__init__("dynamics")
-        self.rate = float(self.parameter("rate", 0.0, "pace at RATE x real time; 0: as fast as possible", lo=0, hi=1e6))
-        self.start_requested = bool(
-            self.parameter("autostart", True, "start stepping once connected (else on SIGUSR1)")
+        self.rate = float(
+            self.parameter(
+                "rate",
+                0.0,
+                "pace at RATE x real time; 0: as fast as possible. Can change during the run",
+                read_only=False,
+                lo=0,
+                hi=1e6,
+            )
         )
+        self.start_requested = bool(
+            self.parameter(
+                "autostart",
+                True,
+                "start stepping once connected; else on SIGUSR1 or when set to true. Reads true once started",
+                read_only=False,
+            )
+        )
+        self.started = False
+        self.pace_step, self.pace_wall = 0, time.perf_counter()  # pacing counts from here (rate changes)
+        self.add_on_set_parameters_callback(self.on_set_parameters)
         self.run_name = str(self.parameter("run_name", "run", "the run's name, in run_config"))
         consumers = str(self.parameter("consumers", "", "comma-separated consumers to wait for (flow control)"))
         self.consumers = tuple(c for c in consumers.split(",") if c)
@@ -92,7 +112,7 @@ class DynamicsNode(RigNode):
         self.next_status = 0
         self.wall_start = time.perf_counter()
         self.kin_msg = UnitKinematics()
-        self.kin_msg.header.frame_id = "world"
+        self.kin_msg.header.frame_id = FRAME
 
         self.pub_clock = self.advertise(CLOCK)
         self.pub_kin = self.advertise(UNIT_KINEMATICS)
@@ -130,6 +150,20 @@ class DynamicsNode(RigNode):
     def request_start(self, *_: object) -> None:
         self.start_requested = True
 
+    def on_set_parameters(self, params: list[Parameter]) -> SetParametersResult:
+        """`rate` re-paces the run from the current step; `autostart` true starts a waiting
+        run and cannot be turned off once it runs. rclpy refuses the read-only ones."""
+        for p in params:
+            if p.name == "autostart" and not p.value and self.started:
+                return SetParametersResult(successful=False, reason="the run has started; it cannot be un-started")
+        for p in params:
+            if p.name == "rate":
+                self.rate = float(p.value)
+                self.pace_step, self.pace_wall = max(self.lockstep.step, 0), time.perf_counter()
+            elif p.name == "autostart" and p.value:
+                self.start_requested = True
+        return SetParametersResult(successful=True)
+
     def check_ready(self) -> None:
         pubs = [self.pub_clock, self.pub_kin, self.pub_state, self.pub_status]
         lockstep = self.lockstep.controller == "lockstep"
@@ -141,10 +175,13 @@ class DynamicsNode(RigNode):
             and self.consumers_connected()
         ):
             self.announced = True
+            self.publish_status(RunStatus.STARTING, "connected; waiting for the start")  # before time moves
             self.report_ready()
         if self.announced and self.start_requested:
             self.destroy_timer(self.ready_timer)
-            self.wall_start = time.perf_counter()
+            self.started = True
+            self.set_parameters([Parameter("autostart", value=True)])  # reads what happened
+            self.wall_start = self.pace_wall = time.perf_counter()
             self.publish_status(RunStatus.RUNNING, "")
             self.begin_block(self.lockstep.start())
 
@@ -219,7 +256,7 @@ class DynamicsNode(RigNode):
     def begin_block(self, k: int) -> None:
         """Publish the unit kinematics and the clock of block start k; forces for k come back."""
         if self.rate > 0.0:
-            delay = self.wall_start + k * self.h / self.rate - time.perf_counter()
+            delay = self.pace_wall + (k - self.pace_step) * self.h / self.rate - time.perf_counter()
             if delay > 0:
                 time.sleep(delay)
         n = self.vehicle.n_dof
@@ -248,7 +285,7 @@ class DynamicsNode(RigNode):
         n = self.vehicle.n_dof
         state = VehicleState()
         state.header.stamp = stamp(k, self.h_ns)
-        state.header.frame_id = "world"
+        state.header.frame_id = FRAME
         state.step = k
         state.rows = states.shape[0]
         state.position, state.velocity = pack(states[:, :n]), pack(states[:, n:])
@@ -268,6 +305,7 @@ class DynamicsNode(RigNode):
         msg = RunStatus()
         k = max(self.lockstep.step, 0)
         msg.header.stamp = stamp(k, self.h_ns)
+        msg.header.frame_id = FRAME
         msg.step = k
         msg.state = state
         msg.real_time_factor = self.real_time_factor()

@@ -17,8 +17,8 @@ from pmeds_msgs.msg import RideMetrics, VehicleState
 from pmeds_ros.interface.continuity import DataLossError, StepSequence
 from pmeds_ros.interface.convert import pack, values
 from pmeds_ros.interface.exit_codes import ExitCode
-from pmeds_ros.interface.topics import RIDE_METRICS, VEHICLE_STATE
-from pmeds_ros.nodes.base import ProgressReporter, RigNode
+from pmeds_ros.interface.topics import FRAME, RIDE_METRICS, VEHICLE_STATE
+from pmeds_ros.nodes.base import ProgressReporter, RigNode, stamp
 from pmeds_ros.nodes.context import load_context
 from pmeds_ros.nodes.runtime import run_node
 from pmeds_ros.physics.ride.metrics import METRIC_FIELDS
@@ -72,7 +72,8 @@ class MetricsNode(RigNode):
     def publish(self, state: VehicleState, k: int, final: bool) -> None:
         metrics = self.ride.metrics()
         out = RideMetrics()
-        out.header = state.header
+        out.header.stamp = stamp(k, self.ctx.time_step_ns)  # the last step included, as `step`
+        out.header.frame_id = FRAME
         out.step = k
         out.final = final
         out.duration = max(0.0, k * self.h - self.settle)

@@ -1,6 +1,8 @@
 """Bag recorder node: writes every recorded topic of the table (interface.topics) to a
 rosbag2 bag (MCAP storage, metadata version 9) with rosbags, as serialised bytes straight
-from DDS.
+from DDS. Each topic's metadata holds the QoS its publisher offers (`bagio.offered_qos`, so
+that `ros2 bag play` keeps the transient-local topics transient local), its type
+description hash (RIHS01) and `ros_distro: jazzy`.
 
 Log times are the messages' simulated-time stamps, so reruns give identical bags. Topics
 are recorded under their resolved names (remapping applies). Every per-block topic and the
@@ -27,7 +29,7 @@ from pmeds_msgs.msg import RideMetrics, RunStatus, TrackExcitation
 from rclpy.serialization import deserialize_message
 from rosbags.rosbag2 import StoragePlugin, Writer
 
-from pmeds_ros.bagio import COMPLETE_KEY, PROBLEM_KEY, THINNED_KEY, stamp_ns, typestore
+from pmeds_ros.bagio import COMPLETE_KEY, PROBLEM_KEY, THINNED_KEY, offered_qos, set_ros_distro, stamp_ns, typestore
 from pmeds_ros.config import validate
 from pmeds_ros.interface.continuity import DataLossError, StepSequence
 from pmeds_ros.interface.exit_codes import ExitCode
@@ -67,7 +69,9 @@ class RecorderNode(RigNode):
         self.connections: dict[Topic, Any] = {}
         for topic in RECORDED:
             sub = self.subscribe(topic, self.writer_for(topic), raw=True)
-            self.connections[topic] = self.writer.add_connection(sub.topic_name, topic.type, typestore=store)
+            self.connections[topic] = self.writer.add_connection(
+                sub.topic_name, topic.type, typestore=store, offered_qos_profiles=[offered_qos(topic)]
+            )
         self.blocks = {t: StepSequence(t.path) for t in PER_BLOCK}  # one message per block, stamped with its step
         self.track = StepSequence(TRACK_EXCITATION.path)  # rows share the boundary step with the next message
         self.progress = ProgressReporter(self, self.coupling, self.n_steps, self.h_ns)
@@ -162,6 +166,7 @@ class RecorderNode(RigNode):
         if self.problem:
             self.writer.set_custom_data(PROBLEM_KEY, self.problem)
         self.writer.close()  # on an interrupt too: the bag stays readable
+        set_ros_distro(self.writer.path)
         state = f"incomplete: {self.problem}" if self.problem else "complete"
         with contextlib.suppress(BrokenPipeError):  # the orchestrator may be gone
             print(f"recorder: wrote {self.count} messages, bag {state}", flush=True)

@@ -19,7 +19,7 @@ from pmeds_msgs.msg import TrackExcitation
 from rosgraph_msgs.msg import Clock
 
 from pmeds_ros.interface.convert import fill
-from pmeds_ros.interface.topics import CLOCK, TRACK_EXCITATION
+from pmeds_ros.interface.topics import CLOCK, FRAME, TRACK_EXCITATION
 from pmeds_ros.nodes.base import RigNode, stamp, step_of
 from pmeds_ros.nodes.context import default_track_blocks, load_context
 from pmeds_ros.nodes.runtime import run_node
@@ -47,7 +47,7 @@ class TrackNode(RigNode):
         self.sub = self.subscribe(CLOCK, self.on_clock)
         self.ready_when_connected([self.pub], [self.sub])
         self.msg = TrackExcitation()
-        self.msg.header.frame_id = "track"
+        self.msg.header.frame_id = FRAME
 
     def on_clock(self, clock: Clock) -> None:
         k = step_of(clock.clock, self.ctx.time_step_ns)

@@ -1,6 +1,6 @@
 # Electromagnetic forces on each magnet unit at one step, with their local derivatives,
 # published by the force node. Order as RunConfig.unit_names.
-std_msgs/Header header          # stamp: simulated time of the step
+std_msgs/Header header          # stamp: simulated time of `step`; frame_id: "world"
 uint64 step                     # the step of the UnitKinematics and TrackExcitation these are for
 float64 speed                   # m/s, forward speed
 float64[] gap                   # m, magnet face to track plate, + clear

@@ -1,6 +1,6 @@
 # Ride metrics per measuring point, published by the metrics node (transient local when final).
 # Lateral entries are NaN at points without lateral motion (the single-unit rig).
-std_msgs/Header header          # stamp: simulated time of the last step included
+std_msgs/Header header          # stamp: simulated time of `step`; frame_id: "world"
 uint64 step                     # last step included
 bool final                      # true: over the whole run after the settling time
 float64 duration                # s, signal length the metrics cover

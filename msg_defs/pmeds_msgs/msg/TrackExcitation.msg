@@ -4,7 +4,7 @@
 # a whole number of blocks of coupling_steps steps plus the next block's first step
 # (consecutive messages share that boundary row, which the dynamics needs to interpolate
 # the track linearly within a block's last step).
-std_msgs/Header header          # stamp: simulated time of the first row's step; frame_id: "track"
+std_msgs/Header header          # stamp: simulated time of the first row's step; frame_id: "world" (the smooth guideway)
 uint64 step                     # step of the first row, t = step * RunConfig.time_step
 uint32 rows                     # steps covered: step .. step + rows - 1
 float64[] vertical              # m, vertical irregularity under the unit, + up (closes the gap)
