@@ -112,6 +112,9 @@ class RunOptions:
     flow_control: bool = True
     # record 1 vehicle_state block in this many (long runs); the metrics stay at full rate
     thin_state: int = 1
+    # start the scene node: markers and car-body accelerations for RViz / Foxglove (recorded)
+    scene: bool = False
+    exaggeration: float = 20.0  # the scene's factor on displacements from trim
 
 
 def run_files(bag: Path) -> Path:
@@ -170,9 +173,13 @@ def run(scenario: Scenario, resolved: dict[str, Any], options: RunOptions) -> Ru
                 "autostart": "false",
                 "rate": repr(float(options.rate)),
                 "run_name": name,
-                "consumers": "metrics,recorder" if options.flow_control else "''",  # YAML: an empty string
+                "consumers": ("metrics,recorder" + (",scene" if options.scene else ""))
+                if options.flow_control
+                else "''",  # YAML: an empty string
             },
         }
+        if options.scene:
+            extra["scene"] = {"exaggeration": repr(float(options.exaggeration))}
         if options.skyhook_gain is not None:
             extra["controller"] = {"gain": repr(float(options.skyhook_gain))}
         names = [n.name for n in NODES if not n.optional or n.name in extra]

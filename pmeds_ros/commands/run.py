@@ -71,6 +71,20 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="start the example skyhook controller (N s/m) with the run; implies --controller lockstep unless given",
     )
     parser.add_argument(
+        "--scene",
+        action="store_true",
+        help="start the scene node: visualization_msgs/MarkerArray on /pmeds/markers (30 Hz of simulated time) "
+        "and geometry_msgs/AccelStamped on /pmeds/accel/<body point> (every step), for RViz and Foxglove "
+        "(docs/viewing.md); both are recorded, and the run goes no faster than the scene node",
+    )
+    parser.add_argument(
+        "--exaggeration",
+        type=float,
+        default=20.0,
+        help="with --scene: factor on the displacements and rotations from trim as shown (default: %(default)s; "
+        "live: ros2 param set /pmeds/scene exaggeration F)",
+    )
+    parser.add_argument(
         "--stall-timeout",
         type=float,
         default=30.0,
@@ -158,6 +172,8 @@ def run_variant(args: argparse.Namespace, overrides: list[str], label: str) -> i
         flow_control=not args.no_flow_control,
         ready_timeout=args.ready_timeout,
         thin_state=args.thin_state,
+        scene=args.scene,
+        exaggeration=args.exaggeration,
     )
     if not args.quiet:
         run_ = scenario.run

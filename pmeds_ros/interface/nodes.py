@@ -18,7 +18,7 @@ class NodeSpec:
     # cores the dynamics and force nodes are not preempted by them; they catch up while
     # those wait.
     niceness: int = 0
-    optional: bool = False  # started only when asked for (the example controller)
+    optional: bool = False  # started only when asked for (the example controller, the scene)
 
 
 NODES: tuple[NodeSpec, ...] = (
@@ -27,6 +27,7 @@ NODES: tuple[NodeSpec, ...] = (
     NodeSpec("track", "pmeds_ros.nodes.track_node", niceness=5),
     NodeSpec("forces", "pmeds_ros.nodes.force_node"),
     NodeSpec("controller", "pmeds_ros.nodes.skyhook_node", optional=True),
+    NodeSpec("scene", "pmeds_ros.nodes.scene_node", niceness=10, optional=True),  # run --scene
     NodeSpec("dynamics", "pmeds_ros.nodes.dynamics_node"),
 )
 BY_NAME = {n.name: n for n in NODES}

@@ -137,6 +137,32 @@ RUN_STATUS = Topic(
     subscribers=("recorder",),
 )
 
+MARKERS = Topic(
+    "markers",
+    "visualization_msgs/msg/MarkerArray",
+    DATA,
+    "marker_rate (30 Hz) of simulated time, with --scene",
+    "scene",
+    "boxes in world: the guideway, the bodies and the magnet units at their simulated poses, "
+    "displacements from trim x exaggeration (20)",
+    subscribers=("recorder",),
+)
+
+
+def accel_topic(point: str) -> Topic:
+    """The acceleration of a car-body measuring point (every step, with --scene), for any
+    plotting tool without our message package."""
+    return Topic(
+        f"accel/{point}",
+        "geometry_msgs/msg/AccelStamped",
+        DATA,
+        "every step, with --scene",
+        "scene",
+        f"linear acceleration of measuring point {point} in world (m/s^2; y lateral, z vertical, x 0)",
+        subscribers=("recorder",),
+    )
+
+
 CONSUMER_PROGRESS = Topic(
     "consumer_progress",
     "pmeds_msgs/msg/ConsumerProgress",
@@ -164,6 +190,7 @@ TOPICS: tuple[Topic, ...] = (
     RIDE_METRICS,
     RUN_CONFIG,
     RUN_STATUS,
+    MARKERS,
     CONSUMER_PROGRESS,
 )
 RECORDED = tuple(t for t in TOPICS if t.recorded)

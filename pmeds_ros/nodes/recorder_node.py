@@ -33,8 +33,10 @@ from pmeds_ros.bagio import COMPLETE_KEY, PROBLEM_KEY, THINNED_KEY, offered_qos,
 from pmeds_ros.config import validate
 from pmeds_ros.interface.continuity import DataLossError, StepSequence
 from pmeds_ros.interface.exit_codes import ExitCode
+from pmeds_ros.interface.scene import body_points
 from pmeds_ros.interface.topics import (
     CONTROL_COMMAND,
+    MARKERS,
     PER_BLOCK,
     RECORDED,
     RIDE_METRICS,
@@ -43,8 +45,10 @@ from pmeds_ros.interface.topics import (
     TRACK_EXCITATION,
     VEHICLE_STATE,
     Topic,
+    accel_topic,
 )
 from pmeds_ros.nodes.base import ProgressReporter, RigNode
+from pmeds_ros.nodes.context import load_context
 from pmeds_ros.nodes.runtime import run_node
 from pmeds_ros.physics.scenario import Scenario
 
@@ -67,7 +71,14 @@ class RecorderNode(RigNode):
         self.writer = Writer(bag, version=9, storage_plugin=StoragePlugin.MCAP)
         self.writer.open()
         self.connections: dict[Topic, Any] = {}
-        for topic in RECORDED:
+        recorded = [t for t in RECORDED if t.publisher != "scene"]
+        self.accel: dict[Topic, StepSequence] = {}  # the scene's per-step topics, checked for continuity
+        if "scene" in self.graph:
+            points = body_points(list(load_context(self.get_name(), self.scenario_path).vehicle.measuring_points))
+            self.accel = {accel_topic(p): StepSequence(accel_topic(p).path) for p in points}
+            recorded += [MARKERS, *self.accel]
+        self.recorded = tuple(recorded)
+        for topic in self.recorded:
             sub = self.subscribe(topic, self.writer_for(topic), raw=True)
             self.connections[topic] = self.writer.add_connection(
                 sub.topic_name, topic.type, typestore=store, offered_qos_profiles=[offered_qos(topic)]
@@ -80,7 +91,7 @@ class RecorderNode(RigNode):
         self.lost = False  # the problem is lost data (not an interrupt)
         self.configs = 0  # run_config messages: one per run
         self.count = 0
-        required = [s for s, t in zip(self.data, RECORDED, strict=True) if t not in OPTIONAL]
+        required = [s for s, t in zip(self.data, self.recorded, strict=True) if t not in OPTIONAL]
         self.ready_when_connected([], required)
 
     def writer_for(self, topic: Topic) -> Callable[[bytes], None]:
@@ -104,6 +115,8 @@ class RecorderNode(RigNode):
             elif topic in self.blocks:
                 self.blocks[topic].add(round(stamp / self.h_ns), self.coupling)
                 self.progress.processed(self.recorded_up_to())
+            elif topic in self.accel:
+                self.accel[topic].add(round(stamp / self.h_ns), 1)
             elif topic is TRACK_EXCITATION:
                 track = deserialize_message(data, TrackExcitation)
                 self.track.add(int(track.step), int(track.rows) - 1)
@@ -137,11 +150,13 @@ class RecorderNode(RigNode):
         """Every per-block topic has its last step, the track covers it, and the final
         metrics and the run's end status are in."""
         last = all(s.next == self.n_steps + self.coupling for s in self.blocks.values())
+        last = last and all(s.next == self.n_steps + 1 for s in self.accel.values())
         return last and self.track.next == self.n_steps and self.final_metrics and self.done_status
 
     def lacking(self) -> str:
         """What the bag still lacks, in words."""
         lacks = [f"{t.path} after step {s.next - 1}" for t, s in self.blocks.items() if s.next <= self.n_steps]
+        lacks += [f"{t.path} after step {s.next - 1}" for t, s in self.accel.items() if s.next <= self.n_steps]
         if self.track.next < self.n_steps:
             lacks.append(f"{TRACK_EXCITATION.path} after step {self.track.next}")
         if not self.final_metrics:

@@ -23,7 +23,7 @@ from pmeds_ros.physics.arrays import FloatArray
 from pmeds_ros.physics.constants import STANDARD_GRAVITY
 from pmeds_ros.physics.electromagnetics.force_tables import ForceTables
 from pmeds_ros.physics.vehicles.trim import static_unit_loads, trim_height
-from pmeds_ros.physics.vehicles.vehicle import GuidanceWheels, MeasuringPoint, Vehicle
+from pmeds_ros.physics.vehicles.vehicle import GuidanceWheels, MeasuringPoint, RigidBody, Vehicle, moving_body
 
 RIGID_DOFS = ("heave", "sway", "roll", "pitch", "yaw")
 UNIT_SLOTS = (("f", 0), ("m", 1), ("r", 2))  # front, middle, rear on a bogie
@@ -243,6 +243,21 @@ def build_car(spec: CarSpec, tables: ForceTables, speed: float) -> Vehicle:
         points[unit_names[u]] = MeasuringPoint(pz[u], py[u])
     stiffness = asm.stiffness + wheel_k
     loads = static_unit_loads(tables, speed, stiffness, pz, gravity)
+    rigid = {1: 1, 2: 0, 3: 2, 4: 3, 5: 4}  # y, z, roll, pitch, yaw <- RIGID_DOFS (heave, sway, roll, pitch, yaw)
+    length = spec.n_bogies * spec.bogie_spacing + 1.0  # m, shown (the seed gives no body shape)
+    bodies: list[RigidBody] = [
+        moving_body("body", n, (0.0, 0.0, body_spec.cg_height), (length, 3.7, 2.4), {c: d for c, d in rigid.items()})
+    ]
+    for b in range(nb):
+        bodies.append(
+            moving_body(
+                f"bogie{b + 1}",
+                n,
+                (float(x_bogie[b]), 0.0, bogie_spec.cg_height),
+                (spec.bogie_spacing - 0.4, units.gauge + 0.3, 0.4),
+                {c: 5 + 5 * b + d for c, d in rigid.items()},
+            )
+        )
     return Vehicle(
         dof_names=tuple(names),
         unit_names=tuple(unit_names),
@@ -259,4 +274,5 @@ def build_car(spec: CarSpec, tables: ForceTables, speed: float) -> Vehicle:
         measuring_points=points,
         unit_lateral_positions=unit_y,
         wheels=wheels,
+        bodies=tuple(bodies),
     )

@@ -13,7 +13,7 @@ from annotated_types import Gt
 from pmeds_ros.physics.constants import STANDARD_GRAVITY
 from pmeds_ros.physics.electromagnetics.force_tables import ForceTables
 from pmeds_ros.physics.vehicles.trim import trim_height
-from pmeds_ros.physics.vehicles.vehicle import MeasuringPoint, Vehicle
+from pmeds_ros.physics.vehicles.vehicle import MeasuringPoint, Vehicle, moving_body
 
 
 @dataclass(frozen=True)
@@ -27,6 +27,9 @@ class SingleUnitSpec:
     magnet_mass: Annotated[float, Gt(0)] = 47.0  # kg
     spring_stiffness: Annotated[float, Gt(0)] = 800e3  # N/m, load-bearing spring
     damped: bool = True  # False: magnet fixed to the body (no spring, no damping plates)
+
+
+BODY_BOX = (1.0, 0.6, 0.5)  # m, the body as shown (the seed's rig has no shape)
 
 
 def build_single_unit(spec: SingleUnitSpec, tables: ForceTables, speed: float) -> Vehicle:
@@ -55,6 +58,7 @@ def build_single_unit(spec: SingleUnitSpec, tables: ForceTables, speed: float) -
                 "body": MeasuringPoint(np.array([1.0, 0.0]), np.zeros(2)),
                 "magnet": MeasuringPoint(np.array([0.0, 1.0]), np.zeros(2)),
             },
+            bodies=(moving_body("body", 2, (0.0, 0.0, float(height[0]) + 0.4), BODY_BOX, {2: 0}),),
         )
     return Vehicle(
         dof_names=("body_z",),
@@ -74,4 +78,5 @@ def build_single_unit(spec: SingleUnitSpec, tables: ForceTables, speed: float) -
             "body": MeasuringPoint(np.ones(1), np.zeros(1)),
             "magnet": MeasuringPoint(np.ones(1), np.zeros(1)),
         },
+        bodies=(moving_body("body", 1, (0.0, 0.0, float(height[0]) + 0.4), BODY_BOX, {2: 0}),),
     )

@@ -21,7 +21,7 @@ from annotated_types import Ge, Gt
 from pmeds_ros.physics.constants import STANDARD_GRAVITY
 from pmeds_ros.physics.electromagnetics.force_tables import ForceTables
 from pmeds_ros.physics.vehicles.trim import trim_height
-from pmeds_ros.physics.vehicles.vehicle import MeasuringPoint, Vehicle
+from pmeds_ros.physics.vehicles.vehicle import MeasuringPoint, RigidBody, Vehicle, moving_body
 
 
 @dataclass(frozen=True)
@@ -38,6 +38,14 @@ class UnitShareSpec:
     secondary_stiffness: Annotated[float, Ge(0)] = 450e3 / 6  # N/m, the share of a bogie's vertical secondary
     secondary_damping: Annotated[float, Ge(0)] = 80e3 / 6  # N s/m, likewise
     damped: bool = True  # False: the unit fixed to its bogie (no elastic element, no plates)
+
+
+def shown_bodies(n_dof: int, trim_height: float) -> tuple[RigidBody, ...]:
+    """The body share (q[0]) and the bogie share (q[1]) as boxes above the unit (display only)."""
+    return (
+        moving_body("body", n_dof, (0.0, 0.0, trim_height + 1.6), (1.5, 1.0, 1.2), {2: 0}),
+        moving_body("bogie", n_dof, (0.0, 0.0, trim_height + 0.35), (0.8, 0.6, 0.3), {2: 1}),
+    )
 
 
 def build_unit_share(spec: UnitShareSpec, tables: ForceTables, speed: float) -> Vehicle:
@@ -73,6 +81,7 @@ def build_unit_share(spec: UnitShareSpec, tables: ForceTables, speed: float) -> 
                 "bogie": MeasuringPoint(np.array([0.0, 1.0, 0.0]), np.zeros(3)),
                 "magnet": MeasuringPoint(np.array([0.0, 0.0, 1.0]), np.zeros(3)),
             },
+            bodies=shown_bodies(3, float(height[0])),
         )
     return Vehicle(
         dof_names=("body_z", "bogie_z"),
@@ -93,4 +102,5 @@ def build_unit_share(spec: UnitShareSpec, tables: ForceTables, speed: float) -> 
             "bogie": MeasuringPoint(np.array([0.0, 1.0]), np.zeros(2)),
             "magnet": MeasuringPoint(np.array([0.0, 1.0]), np.zeros(2)),
         },
+        bodies=shown_bodies(2, float(height[0])),
     )

@@ -45,6 +45,27 @@ def no_wheels(n_dof: int) -> GuidanceWheels:
 
 
 @dataclass(frozen=True)
+class RigidBody:
+    """A rigid body of the vehicle as it is shown (`interface.scene`): a box at `centre`
+    at trim, moving with q through `motion`."""
+
+    name: str
+    centre: FloatArray  # m, (3,): x along the vehicle (+ forward), y (+ left), z above the track plate
+    size: FloatArray  # m, (3,): the box shown, along x, y, z (display only; the seed gives no shapes)
+    motion: FloatArray  # (6, n): displacement of the centre (m; x, y, z) and rotation (rad; roll, pitch, yaw) per q
+
+
+def moving_body(
+    name: str, n_dof: int, centre: tuple[float, float, float], size: tuple[float, float, float], dofs: dict[int, int]
+) -> RigidBody:
+    """A `RigidBody` whose motion component c (0-5: x, y, z, roll, pitch, yaw) is q[dofs[c]]."""
+    motion = np.zeros((6, n_dof))
+    for component, dof in dofs.items():
+        motion[component, dof] = 1.0
+    return RigidBody(name, np.array(centre, dtype=float), np.array(size, dtype=float), motion)
+
+
+@dataclass(frozen=True)
 class Vehicle:
     """Linear structure of a vehicle and how its magnet units attach to it."""
 
@@ -63,6 +84,7 @@ class Vehicle:
     measuring_points: dict[str, MeasuringPoint]
     unit_lateral_positions: FloatArray  # m, y of each unit, + left, (n_units,)
     wheels: GuidanceWheels | None = None  # None: no guidance wheels
+    bodies: tuple[RigidBody, ...] = ()  # the bodies above the magnet units, as shown
 
     @functools.cached_property
     def guidance(self) -> GuidanceWheels:

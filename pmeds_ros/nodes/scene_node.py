@@ -1,0 +1,119 @@
+"""Scene node: the rig for RViz and Foxglove, from vehicle_state (started with `run --scene`).
+
+Publishes visualization_msgs/MarkerArray on markers (boxes in `world`, `interface.scene`)
+at `marker_rate` Hz of simulated time, and every step the acceleration of each car-body
+measuring point as geometry_msgs/AccelStamped on accel/<point>. A consumer under flow
+control: the run goes no faster than this node, and a block it misses fails it (exit
+status DATA_LOSS) rather than leaving a gap in the view.
+"""
+
+from __future__ import annotations
+
+import sys
+
+import numpy as np
+from geometry_msgs.msg import AccelStamped
+from pmeds_msgs.msg import VehicleState
+from rcl_interfaces.msg import SetParametersResult
+from rclpy.parameter import Parameter
+from visualization_msgs.msg import Marker, MarkerArray
+
+from pmeds_ros.interface.continuity import DataLossError, StepSequence
+from pmeds_ros.interface.convert import values
+from pmeds_ros.interface.exit_codes import ExitCode
+from pmeds_ros.interface.scene import Box, body_points, scene_boxes
+from pmeds_ros.interface.topics import FRAME, MARKERS, VEHICLE_STATE, accel_topic
+from pmeds_ros.nodes.base import ProgressReporter, RigNode, stamp
+from pmeds_ros.nodes.context import load_context
+from pmeds_ros.nodes.runtime import run_node
+
+COLOURS = {"guideway": (0.55, 0.55, 0.55), "body": (0.2, 0.45, 0.8), "bogie": (0.9, 0.6, 0.1)}
+UNIT_COLOUR = (0.8, 0.15, 0.15)
+
+
+class SceneNode(RigNode):
+    def __init__(self) -> None:
+        super().__init__("scene")
+        self.ctx = load_context(self.get_name(), self.scenario_path)
+        run = self.ctx.scenario.run
+        self.h, self.h_ns, self.speed = run.time_step, self.ctx.time_step_ns, run.speed
+        rate = float(self.parameter("marker_rate", 30.0, "Hz of simulated time between marker arrays", lo=0.1, hi=1e4))
+        self.every = max(1, round(1.0 / (rate * self.h)))  # steps between marker arrays
+        self.exaggeration = float(
+            self.parameter(
+                "exaggeration",
+                20.0,
+                "factor on the displacements and rotations from trim as shown; can change during the run",
+                read_only=False,
+                lo=0.0,
+                hi=1e4,
+            )
+        )
+        self.add_on_set_parameters_callback(self.on_set_parameters)
+        array = self.ctx.scenario.electromagnetics.array
+        self.unit_size = np.array([array.n_blocks * array.block_length, array.width, array.thickness])
+        vehicle = self.ctx.vehicle
+        self.n = vehicle.n_dof
+        self.points = {p: vehicle.measuring_points[p] for p in body_points(list(vehicle.measuring_points))}
+        self.pub_markers = self.advertise(MARKERS)
+        self.pub_accel = {p: self.advertise(accel_topic(p)) for p in self.points}
+        self.sub = self.subscribe(VEHICLE_STATE, self.on_state)
+        self.sequence = StepSequence(VEHICLE_STATE.path)
+        self.progress = ProgressReporter(self, run.coupling_steps, run.n_steps, self.h_ns)
+        self.ready_when_connected([self.pub_markers, *self.pub_accel.values()], [self.sub])
+
+    def on_set_parameters(self, params: list[Parameter]) -> SetParametersResult:
+        for p in params:
+            if p.name == "exaggeration":
+                self.exaggeration = float(p.value)
+        return SetParametersResult(successful=True)
+
+    def on_state(self, msg: VehicleState) -> None:
+        first, rows = int(msg.step), int(msg.rows)
+        try:
+            self.sequence.add(first, rows)
+        except DataLossError as exc:
+            self.get_logger().fatal(f"{exc}: the view would skip those steps")
+            raise SystemExit(int(ExitCode.DATA_LOSS)) from exc
+        position = values(msg.position).reshape(rows, self.n)
+        acceleration = values(msg.acceleration).reshape(rows, self.n)
+        for i in range(rows):
+            k = first + i
+            header_stamp = stamp(k, self.h_ns)
+            for name, point in self.points.items():
+                out = AccelStamped()
+                out.header.stamp, out.header.frame_id = header_stamp, FRAME
+                out.accel.linear.y = float(point.lateral @ acceleration[i])
+                out.accel.linear.z = float(point.vertical @ acceleration[i])
+                self.pub_accel[name].publish(out)
+            if k % self.every == 0:
+                boxes = scene_boxes(
+                    self.ctx.vehicle, position[i], self.speed * k * self.h, self.exaggeration, self.unit_size
+                )
+                self.pub_markers.publish(self.markers(boxes, header_stamp))
+        self.progress.processed(first + rows - 1)
+
+    def markers(self, boxes: list[Box], header_stamp: object) -> MarkerArray:
+        out = MarkerArray()
+        for i, box in enumerate(boxes):
+            m = Marker()
+            m.header.stamp, m.header.frame_id = header_stamp, FRAME
+            m.ns, m.id, m.type, m.action = box.name, i, Marker.CUBE, Marker.ADD
+            m.pose.position.x, m.pose.position.y, m.pose.position.z = (float(v) for v in box.position)
+            o = m.pose.orientation
+            o.x, o.y, o.z, o.w = (float(v) for v in box.orientation)
+            m.scale.x, m.scale.y, m.scale.z = (float(v) for v in box.size)
+            kind = box.name.rstrip("0123456789")
+            m.color.r, m.color.g, m.color.b = COLOURS.get(kind, UNIT_COLOUR)
+            m.color.a = 0.6 if kind == "body" else 1.0
+            m.frame_locked = False
+            out.markers.append(m)
+        return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    return run_node(SceneNode, argv)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
