@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 import yaml
-from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
+from rosbags.interfaces import Nodetype, Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
 from rosbags.rosbag2 import Reader, ReaderError
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 from rosbags.typesys.store import Typestore
@@ -67,11 +67,34 @@ def set_ros_distro(bag: Path) -> None:
     tmp.replace(path)
 
 
-def stamp_ns(data: bytes | memoryview) -> int:
-    """Time stamp of a CDR-serialised message whose first field is a Header or Time
-    (std_msgs/Header, rosgraph_msgs/Clock), ns; 0 for other messages."""
+def stamp_offset(store: Typestore, type_name: str) -> int | None:
+    """Where a CDR message of the type holds its stamp (bytes from the start, for
+    `stamp_ns`): 4 when its first field is a Header or a Time (std_msgs/Header,
+    rosgraph_msgs/Clock), 8 when it is a sequence of such messages (the first element's:
+    visualization_msgs/MarkerArray), None otherwise."""
+
+    def stamped(name: str) -> bool:
+        fields = store.fielddefs[name][1]
+        if not fields:
+            return False
+        kind, what = fields[0][1]
+        return kind is Nodetype.NAME and what in ("std_msgs/msg/Header", "builtin_interfaces/msg/Time")
+
+    if stamped(type_name):
+        return 4
+    fields = store.fielddefs[type_name][1]
+    if fields and fields[0][1][0] is Nodetype.SEQUENCE:
+        (kind, element), _ = fields[0][1][1]
+        if kind is Nodetype.NAME and isinstance(element, str) and stamped(element):
+            return 8  # a sequence of stamped messages: the first element's
+    return None
+
+
+def stamp_ns(data: bytes | memoryview, offset: int = 4) -> int:
+    """Time stamp (ns) of a CDR-serialised message at `offset` (`stamp_offset`; 4: a message
+    whose first field is a Header or Time)."""
     little = data[1] == 1
-    sec, nsec = struct.unpack_from("<iI" if little else ">iI", data, 4)
+    sec, nsec = struct.unpack_from("<iI" if little else ">iI", data, offset)
     return int(sec) * 1_000_000_000 + int(nsec)
 
 

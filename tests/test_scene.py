@@ -10,6 +10,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+from rosbags.rosbag2 import Reader
 from scipy.spatial.transform import Rotation
 
 from pmeds_ros.bagio import state_history
@@ -74,6 +75,9 @@ def test_run_with_scene_records_markers_and_accelerations(tmp_path: Path, car: t
     )  # fmt: skip
     assert result.returncode == 0, result.stdout + result.stderr
     messages = by_topic(tmp_path / "scene")
+    with Reader(tmp_path / "scene") as reader:  # log times: the markers' own stamps
+        marker_log = [t for c, t, _ in reader.messages() if c.topic == "/pmeds/markers"]
+    assert marker_log == [k * 1_000_000 for k in range(0, 601, 33)]
     history = state_history(messages["/pmeds/vehicle_state"])
     h_ns, every = 1_000_000, 33  # 1 ms steps, 30 Hz
     markers = messages["/pmeds/markers"]

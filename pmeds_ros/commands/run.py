@@ -7,7 +7,7 @@ from pathlib import Path
 
 from pmeds_ros.config import DEFAULT_SCENARIO, load_scenario
 from pmeds_ros.interface.exit_codes import ExitCode
-from pmeds_ros.interface.topics import CONTROL_COMMAND
+from pmeds_ros.interface.topics import CONTROL_COMMAND, MARKERS, NAMESPACE
 from pmeds_ros.orchestrator import RunError, RunOptions, run, summary
 from pmeds_ros.physics.scenario import Scenario
 
@@ -73,8 +73,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--scene",
         action="store_true",
-        help="start the scene node: visualization_msgs/MarkerArray on /pmeds/markers (30 Hz of simulated time) "
-        "and geometry_msgs/AccelStamped on /pmeds/accel/<body point> (every step), for RViz and Foxglove "
+        help=f"start the scene node: visualization_msgs/MarkerArray on {MARKERS.path} (30 Hz of simulated time) "
+        f"and geometry_msgs/AccelStamped on {NAMESPACE}/accel/<body point> (every step), for RViz and Foxglove "
         "(docs/viewing.md); both are recorded, and the run goes no faster than the scene node",
     )
     parser.add_argument(
@@ -82,7 +82,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         type=float,
         default=20.0,
         help="with --scene: factor on the displacements and rotations from trim as shown (default: %(default)s; "
-        "live: ros2 param set /pmeds/scene exaggeration F)",
+        f"live: ros2 param set {NAMESPACE}/scene exaggeration F)",
     )
     parser.add_argument(
         "--stall-timeout",

@@ -29,7 +29,16 @@ from pmeds_msgs.msg import RideMetrics, RunStatus, TrackExcitation
 from rclpy.serialization import deserialize_message
 from rosbags.rosbag2 import StoragePlugin, Writer
 
-from pmeds_ros.bagio import COMPLETE_KEY, PROBLEM_KEY, THINNED_KEY, offered_qos, set_ros_distro, stamp_ns, typestore
+from pmeds_ros.bagio import (
+    COMPLETE_KEY,
+    PROBLEM_KEY,
+    THINNED_KEY,
+    offered_qos,
+    set_ros_distro,
+    stamp_ns,
+    stamp_offset,
+    typestore,
+)
 from pmeds_ros.config import validate
 from pmeds_ros.interface.continuity import DataLossError, StepSequence
 from pmeds_ros.interface.exit_codes import ExitCode
@@ -78,6 +87,7 @@ class RecorderNode(RigNode):
             self.accel = {accel_topic(p): StepSequence(accel_topic(p).path) for p in points}
             recorded += [MARKERS, *self.accel]
         self.recorded = tuple(recorded)
+        self.stamp_at = {t: stamp_offset(store, t.type) for t in self.recorded}  # None: run_config
         for topic in self.recorded:
             sub = self.subscribe(topic, self.writer_for(topic), raw=True)
             self.connections[topic] = self.writer.add_connection(
@@ -103,7 +113,8 @@ class RecorderNode(RigNode):
     def on_message(self, topic: Topic, data: bytes) -> None:
         if self.problem is not None:
             return
-        stamp = 0 if topic is RUN_CONFIG else stamp_ns(data)
+        offset = self.stamp_at[topic]
+        stamp = 0 if offset is None else stamp_ns(data, offset)
         if topic is not VEHICLE_STATE or (stamp // self.h_ns // self.coupling) % self.state_every == 0:
             self.writer.write(self.connections[topic], stamp, data)
             self.count += 1

@@ -1,0 +1,69 @@
+"""The Foxglove layout of the rig (`config/foxglove_layout.json`), built with the layout
+classes of Foxglove's own SDK: a 3-D panel of the markers (`topics.MARKERS`) that follows the `car` frame
+(sent by `pmeds-ros view`), plots of the car-body accelerations, of the gaps and of W.
+
+The same layout opens a live run (through `pmeds-ros view`) and a bag (its markers and
+accelerations are recorded with `run --scene`). Plots use the header stamps, which are
+simulated time, so live and recorded runs share a time axis.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import foxglove.layouts as fl
+
+from pmeds_ros.interface.topics import FRAME, MAGNET_FORCES, MARKERS, NAMESPACE, RIDE_METRICS, accel_topic
+
+LAYOUT_FILE = Path(__file__).resolve().parents[2] / "config" / "foxglove_layout.json"
+CAR_FRAME = "car"  # moves with the vehicle along x at the run's speed (`view` sends it)
+BODY_POINTS = ("body_front", "body_centre", "body_rear", "body")  # the car's, and the single-unit rig's
+
+
+def _series(topic: str, field: str, label: str) -> fl.PlotSeries:
+    return fl.PlotSeries(value=f"{topic}.{field}", label=label, timestamp_method="headerStamp")
+
+
+def rig_layout() -> fl.Layout:
+    """The layout: the scene on the left, three plots on the right."""
+    scene = fl.ThreeDeePanel(
+        title=f"rig (displacements exaggerated: parameter exaggeration of {NAMESPACE}/scene)",
+        config=fl.ThreeDeeConfig(
+            follow_tf=CAR_FRAME,
+            fixed_frame=FRAME,
+            follow_mode="follow-position",
+            topics={MARKERS.path: fl.BaseRendererRosMarkerTopicSettings(visible=True)},
+        ),
+    )
+    accelerations = fl.PlotPanel(
+        title="car-body vertical acceleration (m/s^2)",
+        config=fl.PlotConfig(
+            paths=[_series(accel_topic(p).path, "accel.linear.z", p) for p in BODY_POINTS],
+        ),
+    )
+    gaps = fl.PlotPanel(
+        title="gap of the first units (m)",
+        config=fl.PlotConfig(paths=[_series(MAGNET_FORCES.path, f"gap[{u}]", f"unit {u}") for u in range(3)]),
+    )
+    ride = fl.PlotPanel(
+        title="Sperling W, vertical (so far)",
+        config=fl.PlotConfig(
+            paths=[_series(RIDE_METRICS.path, f"sperling_vertical[{i}]", f"point {i}") for i in range(3)]
+        ),
+    )
+    plots = fl.SplitContainer(
+        direction="column",
+        items=[fl.SplitItem(content=accelerations), fl.SplitItem(content=gaps), fl.SplitItem(content=ride)],
+    )
+    return fl.Layout(
+        content=fl.SplitContainer(
+            direction="row",
+            items=[fl.SplitItem(proportion=3, content=scene), fl.SplitItem(proportion=2, content=plots)],
+        )
+    )
+
+
+def write_layout(path: Path = LAYOUT_FILE) -> Path:
+    """Write the layout as Foxglove's JSON (import it with Layout > Import from file)."""
+    path.write_text(rig_layout().to_json() + "\n")
+    return path
