@@ -1,6 +1,6 @@
 # The seed's study (Sec. 4.3, Figs 21-25): speed x load x design, through the node graph.
-# `pmeds-ros sweep` runs every combination (each in its own ROS domain, in parallel worker
-# processes), skips runs whose bag is complete, then writes the figures, a table and a report.
+# `pmeds-ros sweep` runs every combination as a task on a Dask cluster (embedded by default,
+# or --scheduler), skips runs whose bag is complete, then writes the figures, tables and a report.
 
 name: seed-study
 scenario: vehicle.yaml        # relative to this file
@@ -9,4 +9,5 @@ loads: [empty, rated, overload]                         # config/vehicle.yaml pa
 designs: [damped, undamped]   # damped: spring + end plates; undamped: the original, units fixed to bogies
 duration: 10.0                # s of simulated time per run
 settle_time: 1.0              # s left out of the metrics
-seed: 1                       # track irregularity seed (the same track for every run)
+seed: 1                       # track irregularity seed of the first realisation
+seeds: 1                      # realisations per case (Monte Carlo: seed, seed+1, ...); > 1 gives 95 % intervals

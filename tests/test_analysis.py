@@ -155,7 +155,7 @@ def test_small_sweep_end_to_end_and_resumes(tmp_path: Path) -> None:
     args = ["sweep", "speeds=[50.0, 80.0]", "loads=[rated]", "duration=1.5", "settle_time=0.3"]
     result = cli(*args, "--out", str(tmp_path), "--workers", "2", "--quiet")
     assert result.returncode == 0, result.stdout + result.stderr
-    assert "4 runs made, 0 complete from before" in result.stdout
+    assert "4 runs made on 1 host(s)" in result.stdout and "0 complete from before" in result.stdout
     report = (tmp_path / "report.md").read_text()
     assert "Results next to the seed" in report and "fig21_car_body_vs_speed.png" in report
     for n in (21, 22, 23, 24, 25):
@@ -171,7 +171,8 @@ def test_small_sweep_end_to_end_and_resumes(tmp_path: Path) -> None:
         }
         assert rms["damped"] < rms["undamped"]  # seed Fig. 22
     again = cli(*args, "--out", str(tmp_path), "--quiet")
-    assert again.returncode == 0 and "0 runs made, 4 complete from before" in again.stdout
+    assert again.returncode == 0 and "0 runs made on 0 host(s)" in again.stdout
+    assert "4 complete from before" in again.stdout
 
 
 def test_the_sweep_reports_every_seed_statement_with_its_verdict_from_real_runs() -> None:

@@ -164,7 +164,7 @@ def test_finding_4_a_second_sweep_into_the_same_folder_is_refused(tmp_path: Path
     )  # fmt: skip
     try:
         deadline = time.monotonic() + 120
-        while not any((tmp_path / "runs").glob("*.run")) and time.monotonic() < deadline:
+        while not any((tmp_path / "runs").rglob("*.run")) and time.monotonic() < deadline:
             time.sleep(0.2)  # the first sweep is running its first case
         second = cli("sweep", *SMALL_SWEEP, "--out", str(tmp_path), "--quiet")
         out, err = first.communicate(timeout=600)

@@ -10,6 +10,7 @@ from typing import Any, get_args
 
 import numpy as np
 
+from pmeds_ros.analysis.intervals import interval_claims
 from pmeds_ros.analysis.sweep import Load, SweepSpec
 from pmeds_ros.analysis.sweep_figures import BODY, main_load, series
 from pmeds_ros.analysis.tables import markdown_table
@@ -215,6 +216,11 @@ def results_table(rows: Rows) -> str:
     return markdown_table(table) if table else "(no runs at this load)"
 
 
+def rows_with_seed(rows: Rows, seed: int) -> list[dict[str, Any]]:
+    """Rows of a single realisation, as `interval_claims` takes them."""
+    return [{**r, "seed": r.get("seed", seed)} for r in rows]
+
+
 def write_report(
     path: Path,
     spec: SweepSpec,
@@ -224,7 +230,10 @@ def write_report(
     wall_time: float,
     ran: int,
     skipped: int,
+    per_seed: Rows | None = None,
 ) -> Path:
+    """report.md. `rows`: per case (the means over the seeds when `per_seed` holds the
+    rows of every seed, `analysis.intervals`)."""
     vehicle, track, run = scenario.vehicle, scenario.track, scenario.run
     if not isinstance(vehicle, CarSpec):
         raise ValueError("the sweep's report describes the full car (vehicle.model: car)")
@@ -236,12 +245,16 @@ def write_report(
         "",
         f"- Speeds {', '.join(f'{v:g}' for v in spec.speeds)} m/s; loads {', '.join(spec.loads)}; "
         f"designs {', '.join(spec.designs)}: {len(spec.speeds) * len(spec.loads) * len(spec.designs)} runs "
-        f"({ran} run now, {skipped} complete from before); {spec.duration:g} s each, the first "
+        f"x {spec.seeds} seeds ({ran} run now, {skipped} complete from before); {spec.duration:g} s each, the first "
         f"{spec.settle_time:g} s left out of the metrics.",
         f"- Track: vertical {track.vertical}, lateral {track.lateral}, cross level {track.cross_level}, "
-        f"wavelengths {track.wavelength_min:g}-{track.wavelength_max:g} m, amplitude x {track.scale:g}, seed "
-        f"{spec.seed} (the same track for "
-        "every run).",
+        f"wavelengths {track.wavelength_min:g}-{track.wavelength_max:g} m, amplitude x {track.scale:g}, "
+        + (
+            f"seed {spec.seed} (the same track for every run)."
+            if spec.seeds == 1
+            else f"seeds {spec.seed}-{spec.seed + spec.seeds - 1}: {spec.seeds} independent realisations per case "
+            "(the same realisations for every case); values are means over them with 95 % Student-t intervals."
+        ),
         f"- Physics step {run.time_step * 1e3:g} ms, forces exchanged every {run.coupling_steps} steps; "
         "every run went through the ROS 2 node graph and was recorded to a bag beside this report.",
         f"- Wall time of this invocation on this machine: {wall_time:.0f} s for the {ran} runs it made.",
@@ -269,6 +282,10 @@ def write_report(
         "number below is a prediction. 'holds' / 'does not hold' is this sweep's verdict on the seed's statement.",
         "",
         *seed_comparison(rows, track),
+        "",
+        "### Against the 95 % intervals over the track realisations",
+        "",
+        *interval_claims(per_seed if per_seed is not None else rows_with_seed(rows, spec.seed), main_load(rows)),
         "",
         f"### {main_load(rows)} load",
         "",

@@ -1,20 +1,29 @@
 """The seed's parameter study as a sweep of graph runs: which runs, where their bags go,
-running them in parallel worker processes, and collecting their final metrics."""
+running them as futures on a Dask distributed cluster, and collecting their final metrics.
+
+One case is one task: its whole node graph runs on the worker's host (LOCALHOST discovery,
+a ROS domain leased on that host), and writes its bag to the shared output folder. A case
+writes into an attempt folder of its own and is renamed to its name only once its bag is
+complete, so a worker that dies mid-case leaves nothing that a resumed or retried sweep
+counts; the scheduler runs the case again on another worker."""
 
 from __future__ import annotations
 
 import fcntl
 import itertools
+import os
 import shutil
+import socket
+import uuid
 from collections.abc import Callable
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from pathlib import Path
 from typing import IO, Annotated, Any, ClassVar, Literal
 
-from annotated_types import Gt, MinLen
+from annotated_types import Ge, Gt, MinLen
+from distributed import Client, as_completed
 
-from pmeds_ros.bagio import bag_complete, final_metrics
+from pmeds_ros.bagio import bag_complete, bag_problem, final_metrics
 from pmeds_ros.config import apply_override, load_scenario, read_yaml, validate
 from pmeds_ros.orchestrator import RunOptions, run_files
 from pmeds_ros.orchestrator import run as run_graph
@@ -35,7 +44,8 @@ class SweepSpec:
     designs: Annotated[list[Design], MinLen(1)]
     duration: Annotated[float, Gt(0)] = 10.0  # s of simulated time per run
     settle_time: float = 1.0  # s left out of the metrics
-    seed: int = 1
+    seed: int = 1  # track irregularity seed of the first realisation
+    seeds: Annotated[int, Ge(1)] = 1  # realisations per case (Monte Carlo): seed, seed + 1, ...
     name: str = "sweep"
 
 
@@ -46,10 +56,11 @@ class SweepRun:
     design: str
     scenario: Path
     overrides: tuple[str, ...]
+    seed: int = 1
 
     @property
     def name(self) -> str:
-        return f"v{self.speed:05.1f}-{self.load}-{self.design}"
+        return f"v{self.speed:05.1f}-{self.load}-{self.design}-s{self.seed}"
 
 
 def load_sweep(path: Path, overrides: list[str] | None = None) -> tuple[SweepSpec, Path]:
@@ -64,16 +75,17 @@ def load_sweep(path: Path, overrides: list[str] | None = None) -> tuple[SweepSpe
 
 def sweep_runs(spec: SweepSpec, scenario: Path) -> list[SweepRun]:
     runs = []
-    for speed, load, design in itertools.product(spec.speeds, spec.loads, spec.designs):
+    seeds = range(spec.seed, spec.seed + spec.seeds)
+    for seed, speed, load, design in itertools.product(seeds, spec.speeds, spec.loads, spec.designs):
         overrides = (
             f"run.speed={speed!r}",
             f"vehicle.load={load}",
             f"vehicle.damped={'true' if design == 'damped' else 'false'}",
             f"run.duration={spec.duration!r}",
             f"run.settle_time={spec.settle_time!r}",
-            f"run.seed={spec.seed}",
+            f"run.seed={seed}",
         )
-        runs.append(SweepRun(speed, load, design, scenario, overrides))
+        runs.append(SweepRun(speed, load, design, scenario, overrides, seed))
     return runs
 
 
@@ -90,41 +102,73 @@ def lock_output(out: Path) -> IO[str]:
     return handle
 
 
-def run_one(run: SweepRun, bag_dir: Path) -> tuple[str, float]:
-    """Run one combination through the graph (in a worker process); (name, wall s)."""
+ATTEMPTS = ".attempts"  # under the bag folder: cases being run, each in a folder of its own
+
+
+@dataclass(frozen=True)
+class CaseResult:
+    name: str
+    wall_time: float  # s
+    host: str  # the worker's host
+    pid: int  # the worker's process
+
+
+def run_one(run: SweepRun, bag_dir: Path) -> CaseResult:
+    """Run one case through the graph (on a worker) into an attempt folder, then move its
+    complete bag (and its .run files) to the case's name. A case found complete is left
+    alone: another attempt finished it first."""
     scenario, resolved = load_scenario(run.scenario, list(run.overrides))
-    partial = bag_dir / run.name
-    for folder in (partial, run_files(partial)):
-        if folder.exists():  # an earlier, unfinished attempt
-            shutil.rmtree(folder)
-    report = run_graph(scenario, resolved, RunOptions(bag_dir=bag_dir, name=run.name, quiet=True))
-    return run.name, report.wall_time
+    attempt = bag_dir / ATTEMPTS / f"{run.name}-{socket.gethostname()}-{os.getpid()}-{uuid.uuid4().hex[:8]}"
+    attempt.mkdir(parents=True)
+    report = run_graph(scenario, resolved, RunOptions(bag_dir=attempt, name=run.name, quiet=True))
+    problem = bag_problem(attempt / run.name)
+    if problem is not None:
+        raise RuntimeError(problem)
+    final = bag_dir / run.name
+    if not bag_complete(final):
+        for folder in (run_files(final), final):  # an old partial attempt of the layout before attempts
+            if folder.exists():
+                shutil.rmtree(folder)
+        (attempt / run_files(final).name).rename(run_files(final))
+        (attempt / run.name).rename(final)  # last: a complete bag under the case's name means done
+    shutil.rmtree(attempt)
+    return CaseResult(run.name, report.wall_time, socket.gethostname(), os.getpid())
 
 
 def execute_sweep(
-    runs: list[SweepRun], bag_dir: Path, workers: int, progress: Callable[[str, bool], None]
-) -> tuple[int, int]:
-    """Run every combination whose bag is not complete; (ran, skipped). `progress(name,
-    ran)` is called as each finishes. A failed run raises with its name."""
+    runs: list[SweepRun], bag_dir: Path, client: Client, progress: Callable[[str, bool], None], retries: int = 2
+) -> tuple[list[CaseResult], int]:
+    """Run every case whose bag is not complete as a future on `client`'s cluster; (the
+    results of those run, how many were complete already). `progress(name, ran)` is
+    called as each finishes. A case is retried `retries` times after an error (and
+    rescheduled by Dask when its worker dies); a case that still fails raises with its name."""
     bag_dir.mkdir(parents=True, exist_ok=True)
+    stale = bag_dir / ATTEMPTS
+    if stale.exists():
+        shutil.rmtree(stale)  # partial attempts of an earlier sweep (this one holds the output lock)
     todo = [r for r in runs if not bag_complete(bag_dir / r.name)]
     for r in runs:
         if r not in todo:
             progress(r.name, False)
     if not todo:
-        return 0, len(runs)
-    with ProcessPoolExecutor(max_workers=max(1, workers)) as pool:
-        futures = {pool.submit(run_one, r, bag_dir): r for r in todo}
-        for future in as_completed(futures):
-            r = futures[future]
-            try:
-                future.result()
-            except Exception as exc:
-                for f in futures:
-                    f.cancel()
-                raise RuntimeError(f"sweep run {r.name} failed: {exc}") from exc
-            progress(r.name, True)
-    return len(todo), len(runs) - len(todo)
+        return [], len(runs)
+    futures = {
+        client.submit(
+            run_one, r, bag_dir.resolve(), key=f"pmeds-case-{r.name}-{uuid.uuid4().hex[:6]}", retries=retries
+        ): r
+        for r in todo
+    }
+    results: list[CaseResult] = []
+    for future in as_completed(futures):
+        r = futures[future]
+        try:
+            results.append(future.result())
+        except Exception as exc:
+            client.cancel(list(futures))
+            raise RuntimeError(f"sweep run {r.name} failed: {exc}") from exc
+        progress(r.name, True)
+    shutil.rmtree(stale, ignore_errors=True)  # what is left is attempts whose worker died
+    return results, len(runs) - len(todo)
 
 
 def collect(runs: list[SweepRun], bag_dir: Path) -> list[dict[str, Any]]:
@@ -132,5 +176,7 @@ def collect(runs: list[SweepRun], bag_dir: Path) -> list[dict[str, Any]]:
     rows: list[dict[str, Any]] = []
     for r in runs:
         for location, metrics in final_metrics(bag_dir / r.name).items():
-            rows.append({"speed": r.speed, "load": r.load, "design": r.design, "location": location, **metrics})
+            rows.append(
+                {"speed": r.speed, "load": r.load, "design": r.design, "seed": r.seed, "location": location, **metrics}
+            )
     return rows

@@ -29,6 +29,21 @@ def series(rows: Rows, location: str, metric: str, **match: str) -> tuple[np.nda
     return np.array([r["speed"] for r in sel]), np.array([r[metric] for r in sel])
 
 
+def draw(ax: Any, rows: Rows, location: str, metric: str, fmt: str, scale: float = 1.0, **style: Any) -> None:
+    """One curve over speed, with 95 % error bars where the rows carry `<metric>_ci95`
+    (several track realisations, `analysis.intervals`)."""
+    match = {k: style.pop(k) for k in ("design", "load")}
+    v, y = series(rows, location, metric, **match)
+    if not v.size:
+        return
+    key = f"{metric}_ci95"
+    ci = series(rows, location, key, **match)[1] if rows and key in rows[0] else np.full(v.size, np.nan)
+    if np.all(np.isnan(ci)):
+        ax.plot(v, y * scale, fmt, **style)
+    else:
+        ax.errorbar(v, y * scale, yerr=ci * scale, fmt=fmt, capsize=2, **style)
+
+
 def main_load(rows: Rows) -> str:
     loads = {r["load"] for r in rows}
     return "rated" if "rated" in loads else sorted(loads)[0]
@@ -51,9 +66,8 @@ def fig21(rows: Rows, directory: Path) -> Path:
             for ax, metric in zip(
                 axes, ("sperling_vertical", "rms_vertical_acceleration", "peak_vertical_acceleration"), strict=True
             ):
-                v, y = series(rows, point, metric, design=design, load=load)
-                if v.size:
-                    ax.plot(v, y, style, marker=".", color=colour, label=f"{LABELS[design]}, {point}")
+                label = f"{LABELS[design]}, {point}"
+                draw(ax, rows, point, metric, style, design=design, load=load, marker=".", color=colour, label=label)
     _grade_bands(axes[0])
     axes[1].axhline(RMS_LIMIT, color="red", lw=0.8, label=f"limit {RMS_LIMIT}")
     axes[2].axhline(PEAK_LIMIT, color="red", lw=0.8, label=f"limit {PEAK_LIMIT}")
@@ -76,9 +90,20 @@ def _bogie_figure(rows: Rows, metrics: Sequence[tuple[str, str]], title: str, pa
     for ax, (metric, label) in zip(axes[0], metrics, strict=True):
         for design, colour in DESIGN_COLOURS.items():
             for bogie, marker in BOGIE_MARKERS.items():
-                v, y = series(rows, bogie, metric, design=design, load=load)
-                if v.size:
-                    ax.plot(v, y * scale, "-", marker=marker, color=colour, label=f"{LABELS[design]}, {bogie}")
+                label = f"{LABELS[design]}, {bogie}"
+                draw(
+                    ax,
+                    rows,
+                    bogie,
+                    metric,
+                    "-",
+                    scale,
+                    design=design,
+                    load=load,
+                    marker=marker,
+                    color=colour,
+                    label=label,
+                )
         ax.set_title(label, fontsize=9)
         ax.set_xlabel("speed, m/s")
         ax.grid(True, alpha=0.3)
@@ -116,9 +141,20 @@ def _load_figure(
             ax = axes[i][j]
             for design, colour in DESIGN_COLOURS.items():
                 for load in loads:
-                    v, y = series(rows, location, metric, design=design, load=load)
-                    if v.size:
-                        ax.plot(v, y, LOAD_STYLES[load], marker=".", color=colour, label=f"{LABELS[design]}, {load}")
+                    label = f"{LABELS[design]}, {load}"
+                    style = LOAD_STYLES[load]
+                    draw(
+                        ax,
+                        rows,
+                        location,
+                        metric,
+                        style,
+                        design=design,
+                        load=load,
+                        marker=".",
+                        color=colour,
+                        label=label,
+                    )
             if metric == "sperling_vertical":
                 _grade_bands(ax)
             ax.set_title(f"{location}: {label}", fontsize=9)

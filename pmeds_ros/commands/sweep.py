@@ -1,6 +1,7 @@
-"""`pmeds-ros sweep [SWEEP.yaml]`: the seed's study (speed x load x design) through the
-node graph, in parallel worker processes, resumable; then the figures (seed Figs 21-25),
-a results table and a report."""
+"""`pmeds-ros sweep [SWEEP.yaml]`: the seed's study (speed x load x design x track seed)
+through the node graph, one case per task on a Dask distributed cluster (an embedded local
+one by default, or --scheduler ADDRESS), resumable; then the figures (seed Figs 21-25) with
+95 % intervals over the seeds, the results tables and a report."""
 
 from __future__ import annotations
 
@@ -10,8 +11,10 @@ import time
 from pathlib import Path
 
 import yaml
+from distributed import Client, LocalCluster
 from tqdm import tqdm
 
+from pmeds_ros.analysis.intervals import case_means
 from pmeds_ros.analysis.report import write_report
 from pmeds_ros.analysis.sweep import collect, execute_sweep, load_sweep, lock_output, sweep_runs
 from pmeds_ros.analysis.sweep_figures import all_figures
@@ -25,11 +28,14 @@ from pmeds_ros.physics.scenario import Scenario
 DEFAULT_SWEEP = CONFIG_DIR / "sweep.yaml"
 
 
-HELP = "the seed's study: speed x load x design through the graph, in parallel, resumable; figures and report"
+HELP = "the seed's study: speed x load x design x seeds through the graph on a Dask cluster; figures and report"
 DESCRIPTION = (
-    "Run every combination of the sweep file through the node graph (each run in its own ROS "
-    "domain, --workers at a time; a run whose bag is complete is skipped), then write the seed's figure "
-    "families (Figs 21-25) as PNG, a results table and report.md."
+    "Run every case of the sweep file through the node graph, one case per Dask task (each case's graph on "
+    "one worker's host, in a ROS domain of its own there); a case whose bag is complete is skipped. Without "
+    "--scheduler an embedded local cluster of --workers processes runs them. With `seeds: N` every case runs "
+    "over N track realisations and the results carry 95 % Student-t intervals. Then the seed's figure families "
+    "(Figs 21-25) as PNG, the tables and report.md. Workers write the bags to --out, which must be the same "
+    "(shared) path on every worker's host."
 )
 
 
@@ -42,12 +48,44 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--workers",
         type=int,
         default=os.cpu_count() or 1,
-        help="runs at the same time, each in its own ROS domain (default: the machine's cores, %(default)s)",
+        help="with the embedded cluster: worker processes, one case each at a time, each in its own ROS domain "
+        "(default: the machine's cores, %(default)s)",
     )
     parser.add_argument(
-        "--out", type=Path, default=None, help="folder for the bags and the report (default: bags/sweep-<name>)"
+        "--scheduler",
+        default=None,
+        metavar="ADDRESS",
+        help="an existing Dask scheduler, e.g. tcp://10.0.0.5:8786 (`dask scheduler` on one host, `dask worker "
+        "ADDRESS` on the others); default: an embedded local cluster of --workers processes",
+    )
+    parser.add_argument(
+        "--scheduler-file", type=Path, default=None, help="the scheduler's file (`dask scheduler --scheduler-file`)"
+    )
+    parser.add_argument(
+        "--out",
+        type=Path,
+        default=None,
+        help="folder for the bags and the report, shared by every worker's host (default: bags/sweep-<name>)",
     )
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def connect(args: argparse.Namespace) -> tuple[Client, str]:
+    """The Dask client: to --scheduler / --scheduler-file, else to an embedded local cluster
+    (processes, one thread each: a case's graph is its own processes), on loopback."""
+    if args.scheduler is not None or args.scheduler_file is not None:
+        if args.scheduler is not None and args.scheduler_file is not None:
+            raise ValueError("give --scheduler or --scheduler-file, not both")
+        if args.scheduler_file is not None:
+            client = Client(scheduler_file=str(args.scheduler_file), timeout=30)
+        else:
+            client = Client(args.scheduler, timeout=30)
+        workers = len(client.scheduler_info()["workers"])
+        return client, f"the cluster at {client.scheduler_info()['address']} ({workers} workers now)"
+    cluster = LocalCluster(
+        n_workers=args.workers, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None
+    )
+    return Client(cluster), f"an embedded local cluster of {args.workers} workers"
 
 
 def execute(args: argparse.Namespace) -> int:
@@ -66,28 +104,44 @@ def execute(args: argparse.Namespace) -> int:
     except RuntimeError as exc:
         print(f"pmeds-ros sweep: {exc}")
         return ExitCode.FAILED
-    print(f"sweep {spec.name}: {len(runs)} runs of {spec.duration:g} s, {args.workers} at a time -> {out}")
     started = time.perf_counter()
-    with tqdm(total=len(runs), unit="run", disable=args.quiet) as bar:
+    try:
+        client, where = connect(args)
+    except (OSError, TimeoutError, ValueError) as exc:
+        print(f"pmeds-ros sweep: cannot reach the Dask scheduler: {exc}")
+        return ExitCode.FAILED
+    print(f"sweep {spec.name}: {len(runs)} runs of {spec.duration:g} s on {where} -> {out}", flush=True)
+    embedded = client.cluster if args.scheduler is None and args.scheduler_file is None else None
+    try:
+        with tqdm(total=len(runs), unit="run", disable=args.quiet) as bar:
 
-        def progress(name: str, ran: bool) -> None:
-            bar.set_postfix_str(f"{name} {'done' if ran else 'complete, skipped'}")
-            bar.update(1)
+            def progress(name: str, ran: bool) -> None:
+                bar.set_postfix_str(f"{name} {'done' if ran else 'complete, skipped'}")
+                bar.update(1)
 
-        try:
-            ran, skipped = execute_sweep(runs, bag_dir, args.workers, progress)
-        except RuntimeError as exc:
-            print(f"pmeds-ros sweep: {exc}")
-            return ExitCode.FAILED
+            results, skipped = execute_sweep(runs, bag_dir, client, progress)
+    except RuntimeError as exc:
+        print(f"pmeds-ros sweep: {exc}")
+        return ExitCode.FAILED
+    finally:
+        client.close()
+        if embedded is not None:
+            embedded.close()
+    ran = len(results)
+    hosts = sorted({r.host for r in results})
     wall = time.perf_counter() - started
     rows = collect(runs, bag_dir)
+    means = case_means(rows)
     out.mkdir(parents=True, exist_ok=True)
-    written = write_tables(rows, out / "results", f"Sweep {spec.name}: final metrics of every run and point")
-    written += all_figures(rows, out)
+    written = write_tables(means, out / "results", f"Sweep {spec.name}: mean over the seeds, 95 % interval, per case")
+    written += write_tables(rows, out / "runs", f"Sweep {spec.name}: final metrics of every run and point")
+    written += all_figures(means, out)
     config = next(m for _, _, m in read_messages(bag_dir / runs[0].name, [RUN_CONFIG.path]))
     recorded = validate(Scenario, yaml.safe_load(config.scenario), f"{bag_dir / runs[0].name} ({RUN_CONFIG.path})")
-    report = write_report(out / "report.md", spec, recorded, rows, written[3:], wall, ran, skipped)
-    print(f"{ran} runs made, {skipped} complete from before, {wall:.0f} s wall")
+    report = write_report(out / "report.md", spec, recorded, means, written[6:], wall, ran, skipped, rows)
+    print(
+        f"{ran} runs made on {len(hosts)} host(s) {', '.join(hosts)}, {skipped} complete from before, {wall:.0f} s wall"
+    )
     print(f"report: {report}")
     for p in written:
         print(f"  {p}")
