@@ -145,6 +145,34 @@ def set_parameter(domain: int, node: str, name: str, value: Any) -> SimpleNamesp
     return SimpleNamespace(successful=lines[-2] == "True", reason=ast.literal_eval(lines[-1]))
 
 
+def raw_by_topic(bag: Path) -> dict[str, list[tuple[int, bytes]]]:
+    """A bag's serialised messages per topic as (log time ns, bytes), in time order: its
+    content, whatever order the recorder received the topics in."""
+    from rosbags.rosbag2 import Reader
+
+    out: dict[str, list[tuple[int, bytes]]] = defaultdict(list)
+    with Reader(bag) as reader:
+        for conn, t, raw in reader.messages():
+            out[conn.topic].append((t, bytes(raw)))
+    return {k: sorted(v) for k, v in out.items()}
+
+
+def canonical_by_topic(bag: Path) -> dict[str, list[tuple[int, bytes]]]:
+    """`raw_by_topic` with each message in canonical CDR (deserialised and serialised again
+    by rosbags, which zeroes the alignment padding DDS leaves uninitialised)."""
+    from rosbags.rosbag2 import Reader
+
+    from pmeds_ros.bagio import typestore
+
+    store = typestore()
+    out: dict[str, list[tuple[int, bytes]]] = defaultdict(list)
+    with Reader(bag) as reader:
+        for conn, t, raw in reader.messages():
+            message = store.deserialize_cdr(raw, conn.msgtype)
+            out[conn.topic].append((t, bytes(store.serialize_cdr(message, conn.msgtype))))
+    return {k: sorted(v) for k, v in out.items()}
+
+
 def by_topic(bag: Path, topics: list[str] | None = None) -> dict[str, list[Any]]:
     """A bag's messages, deserialised, per topic in log-time order."""
     from pmeds_ros.bagio import read_messages

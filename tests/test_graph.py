@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import re
 import time
-from collections import defaultdict
 from pathlib import Path
 from typing import Any
 
@@ -24,7 +23,7 @@ from pmeds_ros.physics.electromagnetics.force_tables import load_tables
 from pmeds_ros.physics.electromagnetics.magnet_forces import ForceSample
 from pmeds_ros.physics.simulation.monolithic import advance_block, block_rows, simulate, stepper
 from pmeds_ros.physics.track.irregularity import UnitExcitation
-from tests.conftest import by_topic, cli, get_parameter, set_parameter, start_run, stop
+from tests.conftest import by_topic, cli, get_parameter, raw_by_topic, set_parameter, start_run, stop
 
 pytestmark = pytest.mark.graph  # real node processes: the slow tier
 
@@ -165,14 +164,6 @@ def test_car_graph_equals_the_monolithic_reference(car_bag: Path) -> None:
     final = next(m for m in by_topic(car_bag)["/pmeds/ride_metrics"] if m.final)
     assert len(final.location) == 8 + 3 + 48  # bogies, car-body points, units
     assert np.all(np.isfinite(final.sperling_lateral))  # the car moves laterally
-
-
-def raw_by_topic(bag: Path) -> dict[str, list[tuple[int, bytes]]]:
-    out: dict[str, list[tuple[int, bytes]]] = defaultdict(list)
-    with Reader(bag) as reader:
-        for conn, t, raw in reader.messages():
-            out[conn.topic].append((t, bytes(raw)))
-    return {k: sorted(v) for k, v in out.items()}
 
 
 def test_rerun_gives_bit_identical_messages(bags: dict[str, Any]) -> None:
