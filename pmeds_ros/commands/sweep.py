@@ -11,7 +11,6 @@ import time
 from pathlib import Path
 
 import yaml
-from distributed import Client, LocalCluster
 from tqdm import tqdm
 
 from pmeds_ros.analysis.intervals import case_means
@@ -20,6 +19,7 @@ from pmeds_ros.analysis.sweep import collect, execute_sweep, load_sweep, lock_ou
 from pmeds_ros.analysis.sweep_figures import all_figures
 from pmeds_ros.analysis.tables import write_tables
 from pmeds_ros.bagio import read_messages
+from pmeds_ros.cluster import add_cluster_arguments, study_client
 from pmeds_ros.config import CONFIG_DIR, validate
 from pmeds_ros.interface.exit_codes import ExitCode
 from pmeds_ros.interface.topics import RUN_CONFIG
@@ -44,23 +44,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "overrides", nargs="*", metavar="KEY=VALUE", help="change the sweep, e.g. 'speeds=[50, 60]' duration=2"
     )
-    parser.add_argument(
-        "--workers",
-        type=int,
-        default=os.cpu_count() or 1,
-        help="with the embedded cluster: worker processes, one case each at a time, each in its own ROS domain "
-        "(default: the machine's cores, %(default)s)",
-    )
-    parser.add_argument(
-        "--scheduler",
-        default=None,
-        metavar="ADDRESS",
-        help="an existing Dask scheduler, e.g. tcp://10.0.0.5:8786 (`dask scheduler` on one host, `dask worker "
-        "ADDRESS` on the others); default: an embedded local cluster of --workers processes",
-    )
-    parser.add_argument(
-        "--scheduler-file", type=Path, default=None, help="the scheduler's file (`dask scheduler --scheduler-file`)"
-    )
+    add_cluster_arguments(parser, os.cpu_count() or 1)
     parser.add_argument(
         "--out",
         type=Path,
@@ -70,32 +54,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
-def connect(args: argparse.Namespace) -> tuple[Client, str]:
-    """The Dask client: to --scheduler / --scheduler-file, else to an embedded local cluster
-    (processes, one thread each: a case's graph is its own processes), on loopback."""
-    if args.scheduler is not None or args.scheduler_file is not None:
-        if args.scheduler is not None and args.scheduler_file is not None:
-            raise ValueError("give --scheduler or --scheduler-file, not both")
-        if args.scheduler_file is not None:
-            client = Client(scheduler_file=str(args.scheduler_file), timeout=30)
-        else:
-            client = Client(args.scheduler, timeout=30)
-        workers = len(client.scheduler_info()["workers"])
-        return client, f"the cluster at {client.scheduler_info()['address']} ({workers} workers now)"
-    cluster = LocalCluster(
-        n_workers=args.workers, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None
-    )
-    return Client(cluster), f"an embedded local cluster of {args.workers} workers"
-
-
 def execute(args: argparse.Namespace) -> int:
     overrides = list(args.overrides)
     if "=" in str(args.sweep) and not args.sweep.exists():
         overrides.insert(0, str(args.sweep))
         args.sweep = DEFAULT_SWEEP
     spec, scenario = load_sweep(args.sweep, overrides)
-    if args.workers < 1:
-        raise SystemExit("pmeds-ros sweep: --workers must be >= 1")
     out = args.out if args.out is not None else Path("bags") / f"sweep-{spec.name}"
     runs = sweep_runs(spec, scenario)
     bag_dir = out / "runs"
@@ -106,27 +70,21 @@ def execute(args: argparse.Namespace) -> int:
         return ExitCode.FAILED
     started = time.perf_counter()
     try:
-        client, where = connect(args)
+        with study_client(args) as (client, where):
+            print(f"sweep {spec.name}: {len(runs)} runs of {spec.duration:g} s on {where} -> {out}", flush=True)
+            with tqdm(total=len(runs), unit="run", disable=args.quiet) as bar:
+
+                def progress(name: str, ran: bool) -> None:
+                    bar.set_postfix_str(f"{name} {'done' if ran else 'complete, skipped'}")
+                    bar.update(1)
+
+                results, skipped = execute_sweep(runs, bag_dir, client, progress)
     except (OSError, TimeoutError, ValueError) as exc:
-        print(f"pmeds-ros sweep: cannot reach the Dask scheduler: {exc}")
+        print(f"pmeds-ros sweep: Dask cluster: {exc}")
         return ExitCode.FAILED
-    print(f"sweep {spec.name}: {len(runs)} runs of {spec.duration:g} s on {where} -> {out}", flush=True)
-    embedded = client.cluster if args.scheduler is None and args.scheduler_file is None else None
-    try:
-        with tqdm(total=len(runs), unit="run", disable=args.quiet) as bar:
-
-            def progress(name: str, ran: bool) -> None:
-                bar.set_postfix_str(f"{name} {'done' if ran else 'complete, skipped'}")
-                bar.update(1)
-
-            results, skipped = execute_sweep(runs, bag_dir, client, progress)
     except RuntimeError as exc:
         print(f"pmeds-ros sweep: {exc}")
         return ExitCode.FAILED
-    finally:
-        client.close()
-        if embedded is not None:
-            embedded.close()
     ran = len(results)
     hosts = sorted({r.host for r in results})
     wall = time.perf_counter() - started
