@@ -62,56 +62,141 @@ def _verdict(low: float, high: float, limit: float, n: int) -> str:
     return "undecided: the interval contains the limit"
 
 
-def _by(rows: Rows, location: str, **match: Any) -> dict[tuple[float, int], dict[str, Any]]:
-    return {
-        (r["speed"], r["seed"]): r
-        for r in rows
-        if r["location"] == location and all(r[k] == v for k, v in match.items())
-    }
+def _interval(values: Sequence[float]) -> tuple[float, float, float, int]:
+    """(mean, low, high, n) of the 95 % interval; low = high = mean for one value."""
+    m, h = float(np.mean(values)), half_width(values)
+    h = 0.0 if math.isnan(h) else h
+    return m, m - h, m + h, len(values)
+
+
+def _text(m: float, low: float, high: float, n: int, fmt: str = ".3g") -> str:
+    return f"{m:{fmt}} [{low:{fmt}}, {high:{fmt}}]" if n > 1 else f"{m:{fmt}}"
+
+
+class _Claims:
+    """The per-seed rows of one load, and the table being written."""
+
+    def __init__(self, rows: Rows, load: str) -> None:
+        self.rows = [r for r in rows if r["load"] == load]
+        self.all_rows = rows
+        self.speeds = sorted({r["speed"] for r in self.rows})
+        self.lines = [f"| claim (load {load}) | mean [95 % interval] | verdict |", "| --- | --- | --- |"]
+
+    def values(
+        self, location: str, metric: str, speed: float, rows: Rows | None = None, **match: Any
+    ) -> dict[int, float]:
+        """seed -> value at one speed."""
+        return {
+            int(r["seed"]): float(r[metric])
+            for r in (self.rows if rows is None else rows)
+            if r["location"] == location and r["speed"] == speed and all(r[k] == v for k, v in match.items())
+        }
+
+    def add(self, claim: str, interval: str, verdict: str) -> None:
+        self.lines.append(f"| {claim} | {interval} | {verdict} |")
+
+    def below(self, claim: str, locations: Sequence[str], metric: str, limit: float, scale: float = 1.0) -> None:
+        """Below `limit` at every speed and location (damped): the worst upper bound decides."""
+        worst: tuple[float, float, float, int, str] | None = None
+        for location in locations:
+            for v in self.speeds:
+                x = [scale * y for y in self.values(location, metric, v, design="damped").values()]
+                if x:
+                    m, low, high, n = _interval(x)
+                    if worst is None or high > worst[2]:
+                        worst = (m, low, high, n, f"{location} at {v:g} m/s")
+        if worst is not None:
+            m, low, high, n, where = worst
+            self.add(claim, f"worst: {_text(m, low, high, n)} ({where})", _verdict(low, high, limit, n))
+
+    def lower(self, claim: str, location: str, metric: str, a: dict[str, Any], b: dict[str, Any]) -> None:
+        """a's value below b's at every speed, paired seed by seed (same track)."""
+        verdicts, worst = [], None
+        for v in self.speeds:
+            xa = self.values(location, metric, v, rows=self.all_rows, **a)
+            xb = self.values(location, metric, v, rows=self.all_rows, **b)
+            d = [xa[s] - xb[s] for s in xa if s in xb]
+            if d:
+                m, low, high, n = _interval(d)
+                verdicts.append(_verdict(low, high, 0.0, n))
+                if worst is None or high > worst[2]:
+                    worst = (m, low, high, n, v)
+        if worst is not None:
+            m, low, high, n, v = worst
+            self.add(claim, f"difference, worst speed {v:g} m/s: {_text(m, low, high, n, '+.3g')}", _overall(verdicts))
+
+    def trend(self, claim: str, location: str, metric: str, sign: int, **match: Any) -> None:
+        """The slope over speed (least squares per seed) has `sign` (+1 rising, -1 falling)."""
+        by_seed: dict[int, list[tuple[float, float]]] = defaultdict(list)
+        for v in self.speeds:
+            for seed, y in self.values(location, metric, v, **match).items():
+                by_seed[seed].append((v, y))
+        slopes = [_slope(pts) for pts in by_seed.values() if len(pts) >= 2]
+        if slopes:
+            m, low, high, n = _interval(slopes)
+            # a rising claim holds when the slope's whole interval is above 0, a falling one below
+            verdict = _verdict(-high, -low, 0.0, n) if sign > 0 else _verdict(low, high, 0.0, n)
+            self.add(claim, f"slope per m/s: {_text(m, low, high, n)}", verdict)
+
+    def level(self, claim: str, location: str, metric: str, value: float) -> None:
+        """Where the seed's `value` lies against the intervals over speed (damped)."""
+        parts = []
+        for v in self.speeds:
+            x = list(self.values(location, metric, v, design="damped").values())
+            if x:
+                _, low, high, n = _interval(x)
+                parts.append((low, high, n))
+        if parts:
+            low, high, n = min(p[0] for p in parts), max(p[1] for p in parts), min(p[2] for p in parts)
+            where = "below" if value < low else "above" if value > high else "inside"
+            verdict = "one realisation: no interval" if n < 2 else f"level: the seed's {value:g} is {where} them"
+            self.add(claim, f"intervals span [{low:.3g}, {high:.3g}] over speed", verdict)
+
+
+def _slope(points: list[tuple[float, float]]) -> float:
+    """Least-squares slope of y over x."""
+    x, y = np.array([p[0] for p in points]), np.array([p[1] for p in points])
+    return float(np.sum((x - x.mean()) * (y - y.mean())) / np.sum((x - x.mean()) ** 2))
+
+
+def _overall(verdicts: list[str]) -> str:
+    """One verdict from a claim's verdicts at every speed."""
+    if any(v.startswith("one realisation") for v in verdicts):
+        return "one realisation: no interval"
+    if all(v.startswith("holds") for v in verdicts):
+        return "holds within the interval at every speed"
+    failing = sum(v.startswith("does not hold") for v in verdicts)
+    if failing:
+        return f"does not hold within the interval at {failing} of {len(verdicts)} speeds"
+    return "undecided at some speeds: their intervals contain 0"
 
 
 def interval_claims(rows: Rows, load: str) -> list[str]:
-    """A Markdown table of the seed's threshold and comparison claims (Fig. 21, Fig. 23,
-    Sec. 4.3) against the 95 % intervals, from the per-seed rows at `load`."""
-    lines = [
-        f"| claim (load {load}) | worst case: mean [95 % interval] | verdict |",
-        "| --- | --- | --- |",
-    ]
-    speeds = sorted({r["speed"] for r in rows if r["load"] == load})
-
-    def worst(location: str, metric: str, design: str, limit: float, claim: str, scale: float = 1.0) -> None:
-        per = _by(rows, location, design=design, load=load)
-        if not per:
-            return
-        best: tuple[float, float, float, int, float] | None = None
-        for v in speeds:
-            values = [per[k][metric] * scale for k in per if k[0] == v]
-            if values:
-                m, h = float(np.mean(values)), half_width(values)
-                high = m + (0.0 if math.isnan(h) else h)
-                if best is None or high > best[1]:
-                    best = (m - (0.0 if math.isnan(h) else h), high, m, len(values), v)
-        if best is None:
-            return
-        low, high, m, n, v = best
-        interval = f"{m:.3g} [{low:.3g}, {high:.3g}] at {v:g} m/s" if n > 1 else f"{m:.3g} at {v:g} m/s"
-        lines.append(f"| {claim} | {interval} | {_verdict(low, high, limit, n)} |")
-
-    worst(BODY, "sperling_vertical", "damped", 2.5, "Fig. 21: damped car body W < 2.5 at every speed")
-    worst(BODY, "peak_vertical_acceleration", "damped", PEAK_LIMIT, f"Sec. 4.3: body peak < {PEAK_LIMIT} m/s^2")
-    worst(BODY, "rms_vertical_acceleration", "damped", RMS_LIMIT, f"Sec. 4.3: body RMS < {RMS_LIMIT} m/s^2")
-    worst("bogie1", "max_vertical_displacement", "damped", 2.5, "Fig. 23: bogie 1 moves < 2.5 mm", scale=1e3)
-    # paired: the damped design's W minus the original's, seed by seed, at each speed
-    damped, original = _by(rows, BODY, design="damped", load=load), _by(rows, BODY, design="undamped", load=load)
-    for v in speeds:
-        pairs = [(damped[k], original[k]) for k in damped if k[0] == v and k in original]
-        if not pairs:
-            continue
-        d = [a["sperling_vertical"] - b["sperling_vertical"] for a, b in pairs]
-        m, h = float(np.mean(d)), half_width(d)
-        n = len(d)
-        low, high = (m - h, m + h) if n > 1 else (m, m)
-        interval = f"{m:+.3g} [{low:+.3g}, {high:+.3g}]" if n > 1 else f"{m:+.3g}"
-        claim = f"Fig. 21: damped body W below the original's at {v:g} m/s (paired difference)"
-        lines.append(f"| {claim} | {interval} | {_verdict(low, high, 0.0, n)} |")
-    return lines
+    """A Markdown table: every seed statement of Figs 21-25 and Sec. 4.3 (as in
+    `report.seed_comparison`) tested against the 95 % intervals over the seeds, from the
+    per-seed rows; comparisons of designs are paired, trends are slopes over speed."""
+    c = _Claims(rows, load)
+    c.below("Fig. 21: damped car body W < 2.5 at every speed", [BODY], "sperling_vertical", 2.5)
+    c.level("Fig. 21: damped car body RMS about 0.02 m/s^2", BODY, "rms_vertical_acceleration", 0.02)
+    c.trend("Fig. 21: the original's peak acceleration grows with speed", BODY, "peak_vertical_acceleration", +1,
+            design="undamped")  # fmt: skip
+    c.lower("Fig. 21: the damped car body rides better than the original (W)", BODY, "sperling_vertical",
+            {"design": "damped", "load": load}, {"design": "undamped", "load": load})  # fmt: skip
+    for bogie in ("bogie1", "bogie4", "bogie8"):
+        c.lower(f"Fig. 22: the plates lower {bogie}'s RMS", bogie, "rms_vertical_acceleration",
+                {"design": "damped", "load": load}, {"design": "undamped", "load": load})  # fmt: skip
+    c.trend("Fig. 22: bogie RMS grows with speed (bogie8)", "bogie8", "rms_vertical_acceleration", +1, design="damped")
+    c.below("Fig. 23: bogie displacement < 2.5 mm (bogie1, mm)", ["bogie1"], "max_vertical_displacement", 2.5, 1e3)
+    c.trend("Fig. 23: bogie displacement falls with speed", "bogie1", "max_vertical_displacement", -1, design="damped")
+    for heavier, lighter in (("overload", "rated"), ("rated", "empty")):
+        c.lower(f"Fig. 24: more payload, lower car body W ({heavier} against {lighter})", BODY, "sperling_vertical",
+                {"design": "damped", "load": heavier}, {"design": "damped", "load": lighter})  # fmt: skip
+        c.lower(f"Fig. 25: less mass, lower bogie RMS ({lighter} against {heavier})", "bogie1",
+                "rms_vertical_acceleration", {"design": "damped", "load": lighter},
+                {"design": "damped", "load": heavier})  # fmt: skip
+    body_points = sorted({r["location"] for r in rows if str(r["location"]).startswith("body_")})
+    c.below(f"Sec. 4.3: car-body peak < {PEAK_LIMIT} m/s^2 (every point)", body_points, "peak_vertical_acceleration",
+            PEAK_LIMIT)  # fmt: skip
+    c.below(f"Sec. 4.3: car-body RMS < {RMS_LIMIT} m/s^2 (every point)", body_points, "rms_vertical_acceleration",
+            RMS_LIMIT)  # fmt: skip
+    return c.lines
