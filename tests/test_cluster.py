@@ -59,7 +59,7 @@ def test_a_sweep_survives_a_killed_worker_and_equals_runs_without_the_cluster(tm
         assert scheduler_file.exists(), "the scheduler wrote no scheduler file"
         for name in ("a", "b"):
             command = [DASK, "worker", "--scheduler-file", str(scheduler_file), "--nthreads", "1", "--no-nanny"]
-            command += ["--name", name, "--no-dashboard"]
+            command += ["--name", name, "--no-dashboard", "--host", "127.0.0.1"]
             workers.append(subprocess.Popen(command, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
         sweep = subprocess.Popen(
             [sys.executable, "-m", "pmeds_ros.cli", "sweep", *SWEEP, "--scheduler-file", str(scheduler_file),

@@ -168,7 +168,8 @@ def _overall(verdicts: list[str]) -> str:
     failing = sum(v.startswith("does not hold") for v in verdicts)
     if failing:
         return f"does not hold within the interval at {failing} of {len(verdicts)} speeds"
-    return "undecided at some speeds: their intervals contain 0"
+    undecided = sum(v.startswith("undecided") for v in verdicts)
+    return f"undecided at {undecided} of {len(verdicts)} speeds: their intervals contain 0"
 
 
 def interval_claims(rows: Rows, load: str) -> list[str]:
