@@ -16,6 +16,7 @@ import argparse
 import os
 import sys
 import time
+from pathlib import Path
 from typing import Any
 
 from pmeds_ros.interface.foxglove_layout import CAR_FRAME, LAYOUT_FILE
@@ -47,8 +48,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def execute(args: argparse.Namespace) -> int:
     if args.write_layout:
-        from pathlib import Path
-
         from pmeds_ros.interface.foxglove_layout import write_layout
 
         print(f"wrote {write_layout(Path(args.write_layout))}")
@@ -63,7 +62,7 @@ def execute(args: argparse.Namespace) -> int:
     from rclpy.executors import ExternalShutdownException
 
     from pmeds_ros.bagio import stamp_ns, stamp_offset, typestore
-    from pmeds_ros.nodes.base import qos_profile
+    from pmeds_ros.nodes.base import message_class, qos_profile
 
     store = typestore()
     try:
@@ -107,9 +106,7 @@ def execute(args: argparse.Namespace) -> int:
             elif topic == RUN_CONFIG.path:
                 config: Any = store.deserialize_cdr(data, type_name)
                 state["speed"] = float(config.speed)
-            channel.log(bytes(data), log_time=t)
-
-        from pmeds_ros.nodes.base import message_class
+            channel.log(data, log_time=t)  # raw subscriptions hand over bytes: no copy
 
         qos = qos_profile(BY_PATH[topic].qos if topic in BY_PATH else DATA)
         bridged[topic] = node.create_subscription(message_class(type_name), topic, forward, qos, raw=True)

@@ -57,6 +57,11 @@ class SceneNode(RigNode):
         self.points = {p: vehicle.measuring_points[p] for p in body_points(list(vehicle.measuring_points))}
         self.pub_markers = self.advertise(MARKERS)
         self.pub_accel = {p: self.advertise(accel_topic(p)) for p in self.points}
+        self.accel_msg = {p: AccelStamped() for p in self.points}  # reused: publish serialises at once
+        for out in self.accel_msg.values():
+            out.header.frame_id = FRAME
+        # (2, n) per point: its lateral and vertical rows, for a whole block at once
+        self.point_rows = {p: np.vstack([m.lateral, m.vertical]) for p, m in self.points.items()}
         self.sub = self.subscribe(VEHICLE_STATE, self.on_state)
         self.sequence = StepSequence(VEHICLE_STATE.path)
         self.progress = ProgressReporter(self, run.coupling_steps, run.n_steps, self.h_ns)
@@ -77,14 +82,13 @@ class SceneNode(RigNode):
             raise SystemExit(int(ExitCode.DATA_LOSS)) from exc
         position = values(msg.position).reshape(rows, self.n)
         acceleration = values(msg.acceleration).reshape(rows, self.n)
+        at_points = {p: acceleration @ r.T for p, r in self.point_rows.items()}  # (rows, 2): lateral, vertical
         for i in range(rows):
             k = first + i
             header_stamp = stamp(k, self.h_ns)
-            for name, point in self.points.items():
-                out = AccelStamped()
-                out.header.stamp, out.header.frame_id = header_stamp, FRAME
-                out.accel.linear.y = float(point.lateral @ acceleration[i])
-                out.accel.linear.z = float(point.vertical @ acceleration[i])
+            for name, out in self.accel_msg.items():
+                out.header.stamp = header_stamp
+                out.accel.linear.y, out.accel.linear.z = (float(a) for a in at_points[name][i])
                 self.pub_accel[name].publish(out)
             if k % self.every == 0:
                 boxes = scene_boxes(
