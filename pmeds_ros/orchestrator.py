@@ -357,7 +357,7 @@ def _stalled(dynamics: NodeProcess, timeout: float) -> str:
     text = f"no progress for {timeout:g} s at simulated t = {t:g} s: a node hangs"
     if dynamics.waiting is not None:
         topic, step = dynamics.waiting.topic, dynamics.waiting.step
-        who = BY_PATH[topic].publisher if topic in BY_PATH else "?"
+        who = dynamics.waiting.source or (BY_PATH[topic].publisher if topic in BY_PATH else "?")
         text += f"; the dynamics waits for {topic} of step {step} (from {who})"
     else:
         text += "; the dynamics itself stopped reporting"

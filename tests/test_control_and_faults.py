@@ -160,6 +160,23 @@ def test_a_hung_node_leads_to_a_timeout_that_says_what_is_missing(tmp_path: Path
     assert "no progress for 4 s" in out and "waits for /pmeds/magnet_forces" in out and "(from forces)" in out
 
 
+def test_a_paused_scene_node_holds_the_run_and_the_timeout_names_it(tmp_path: Path) -> None:
+    """The scene node is a flow-controlled consumer: paused (SIGSTOP), the dynamics stops
+    within its credit and the stall names the scene, not the consumers in general."""
+    args = ("--scene", "--stall-timeout", "4", "--bag-dir", str(tmp_path))
+    run, domain = start_run("run.duration=9", "--rate", "0.5", *args)
+    try:
+        wait_for_step(domain, run, 300)
+        os.kill(node_pid(domain, "pmeds_ros.nodes.scene_node"), signal.SIGSTOP)
+        out, err = run.communicate(timeout=120)
+    finally:
+        if run.poll() is None:
+            run.kill()
+    assert run.returncode == 1, out + err
+    assert "waits for /pmeds/consumer_progress" in out and "(from scene)" in out, out
+    assert node_pids(domain, "pmeds_ros.nodes.") == []  # the stopped node too
+
+
 def test_two_simultaneous_runs_do_not_see_each_other(tmp_path: Path) -> None:
     import rclpy
     from rclpy.node import Node

@@ -39,6 +39,7 @@ class Waiting:
     topic: str  # the topic whose message the current block waits for
     step: int
     seconds: float  # wall time waited so far
+    source: str = ""  # who is late, when the dynamics knows (flow control: the slowest consumer)
     kind: Literal["waiting"] = "waiting"
 
 

@@ -168,7 +168,7 @@ CONSUMER_PROGRESS = Topic(
     "pmeds_msgs/msg/ConsumerProgress",
     DATA,
     "every PROGRESS_BLOCKS blocks",
-    "metrics and recorder",
+    "metrics, recorder (and scene, with --scene)",
     "the last step a consumer has processed (flow control: the dynamics waits when it is CREDIT_BLOCKS behind)",
     recorded=False,
     subscribers=("dynamics",),

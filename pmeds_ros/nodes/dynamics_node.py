@@ -245,11 +245,11 @@ class DynamicsNode(RigNode):
             self.fail(ExitCode.COMMAND_TIMEOUT, str(exc))
             return
         if wait is not None:
-            report(Waiting(wait.topic.path, wait.step, wait.seconds))
             what = wait.topic.path
-            slowest = self.lockstep.slowest()
-            if wait.topic is CONSUMER_PROGRESS and slowest is not None:
+            slowest = self.lockstep.slowest() if wait.topic is CONSUMER_PROGRESS else None
+            if slowest is not None:
                 what += f" (flow control: {slowest[0]} has processed up to step {slowest[1]})"
+            report(Waiting(wait.topic.path, wait.step, wait.seconds, slowest[0] if slowest is not None else ""))
             self.get_logger().warning(f"step {wait.step}: waiting for {what} for {wait.seconds:.1f} s")
 
     # ---- stepping -----------------------------------------------------------------------
