@@ -238,3 +238,15 @@ def wait_for_step(domain: int, run: subprocess.Popen[str], step: int, timeout: f
         executor.shutdown()
         node.destroy_node()
         rclpy.shutdown(context=context)
+
+
+@pytest.fixture(scope="session")
+def car_bag(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A short full-car run through the graph (1.5 s), recorded once for the tests that read a bag."""
+    from pmeds_ros.config import CONFIG_DIR
+
+    folder = tmp_path_factory.mktemp("analysis-bags")
+    args = ("run", str(CONFIG_DIR / "vehicle.yaml"), "run.duration=1.5", "run.settle_time=0.3")
+    result = cli(*args, "--bag-dir", str(folder), "--name", "car")
+    assert result.returncode == 0, result.stdout + result.stderr
+    return folder / "car"

@@ -1,4 +1,4 @@
-"""A sweep on a real Dask cluster (issue 12, item 4): `dask scheduler` and two `dask worker`
+"""A sweep on a real Dask cluster: `dask scheduler` and two `dask worker`
 processes, started as a user would from the README; one worker is killed (SIGKILL) in the
 middle of a case. The sweep completes with every case exactly once, leaves no process and
 no partial bag behind, and its bags hold, bit for bit, the messages of the same cases run

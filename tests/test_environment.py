@@ -1,4 +1,4 @@
-"""The shell environment the set-up writes (issue 15, item 6): sourcing the venv's activate
+"""The shell environment the set-up writes: sourcing the venv's activate
 script gives what `ros2` tools need, AMENT_PREFIX_PATH for ament_index (how `ros2 interface
 show` finds pmeds_msgs) and loopback discovery, without overriding a user's own choice."""
 

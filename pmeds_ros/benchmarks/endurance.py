@@ -1,6 +1,6 @@
 """`pmeds-ros bench endurance`: every sweep case and both default scenarios for a long
 simulated time (600 s by default) in the monolithic runner, which gives the graph's
-numbers (tests/test_graph.py). For each run: whether it finished or which gap event ended
+numbers (tests/nodes/test_graph.py). For each run: whether it finished or which gap event ended
 it, the smallest and largest gap against the limits, the body's W and r.m.s., and the
 wall time. Exit status 0 if every run finished, 1 otherwise."""
 
@@ -19,7 +19,7 @@ from pmeds_ros.physics.ride.streaming import RideAccumulator
 from pmeds_ros.physics.simulation.gap_events import GapEventError
 from pmeds_ros.physics.simulation.monolithic import prepare, run_blocks
 
-DEFAULT_SPEEDS = (50.0, 80.0, 110.0)  # m/s, for the default scenarios (issue 10)
+DEFAULT_SPEEDS = (50.0, 80.0, 110.0)  # m/s, for the default scenarios
 
 
 @dataclass(frozen=True)

@@ -1,4 +1,4 @@
-"""The damping force on a design grid on Dask (issue 12, item 3): every grid point of the
+"""The damping force on a design grid on Dask: every grid point of the
 cluster's result equals the scalar force function of the physics core at that point, and
 the grid's 22 degC, 6 mm slice equals the seed-figure study's map (Figs 12-13); the CLI
 writes the grid and its figures."""

@@ -1,4 +1,4 @@
-"""`pmeds-ros view` (issue 15, item 5): a real WebSocket client (the `websockets` package)
+"""`pmeds-ros view`: a real WebSocket client (the `websockets` package)
 connects to the bridge of a live run, subscribes as the Foxglove app does, and receives the
 rig's messages byte for byte as the recorder wrote them, stamped with simulated time, with
 the car frame the layout follows."""

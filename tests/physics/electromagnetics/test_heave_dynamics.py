@@ -22,7 +22,7 @@ from pmeds_ros.physics.electromagnetics.heave_dynamics import (
 from pmeds_ros.physics.electromagnetics.levitation import image_lift, track_forces
 from pmeds_ros.physics.electromagnetics.plate_forces import SpectralNodes, plate_force_map, plate_forces
 from pmeds_ros.physics.electromagnetics.spectral import SpectralGrid
-from tests.eddy_time_domain import time_domain_response
+from tests.physics.electromagnetics.eddy_time_domain import time_domain_response
 
 BODY_MODE = 2.0 * math.pi * 2.5  # rad/s
 MAGNET_MODE = 2.0 * math.pi * 29.0  # rad/s

@@ -1,5 +1,5 @@
 """Fault injection: every way found to lose data, orphan a process or print a wrong
-number, tried on the real rig; one test (or parametrised case) per finding of issue 14."""
+number, tried on the real rig; one test (or parametrised case) per way found."""
 
 from __future__ import annotations
 
@@ -74,9 +74,7 @@ def run_with_paused(
 
 
 @pytest.mark.parametrize("paused", [(METRICS,), (RECORDER,), (METRICS, RECORDER)], ids=lambda m: "+".join(m))
-def test_finding_1_2_paused_consumers_lose_nothing(
-    reference_car: Path, tmp_path: Path, paused: tuple[str, ...]
-) -> None:
+def test_paused_consumers_lose_nothing(reference_car: Path, tmp_path: Path, paused: tuple[str, ...]) -> None:
     """1: the live metrics equal the offline ones; 2: the bag equals an undisturbed run's."""
     code, out, bag = run_with_paused(tmp_path, paused)
     assert code == 0, out
@@ -92,7 +90,7 @@ def test_finding_1_2_paused_consumers_lose_nothing(
             assert got[topic] == expected[topic], topic
 
 
-def test_finding_1_without_flow_control_a_consumer_that_falls_behind_fails_the_run(tmp_path: Path) -> None:
+def test_without_flow_control_a_consumer_that_falls_behind_fails_the_run(tmp_path: Path) -> None:
     # 6000 blocks, paused for 8 s: whenever the pause begins (the probe that sees step 300
     # takes a few seconds), the dynamics runs far more than 1000 blocks ahead during it
     code, out, bag = run_with_paused(
@@ -116,7 +114,7 @@ def reference_unit(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 
 @pytest.mark.parametrize("signum", [signal.SIGKILL, signal.SIGTERM, signal.SIGHUP], ids=lambda s: s.name)
-def test_finding_3_a_dead_orchestrator_leaves_no_node_and_frees_its_domain(
+def test_a_dead_orchestrator_leaves_no_node_and_frees_its_domain(
     reference_unit: Path, tmp_path: Path, signum: signal.Signals
 ) -> None:
     run, domain = start_run("run.duration=9", "--rate", "0.5", "--bag-dir", str(tmp_path), "--name", "killed")
@@ -143,7 +141,7 @@ def test_finding_3_a_dead_orchestrator_leaves_no_node_and_frees_its_domain(
             assert got[topic] == expected[topic], topic
 
 
-def test_finding_3_the_domain_stays_locked_while_a_node_of_the_run_lives(tmp_path: Path) -> None:
+def test_the_domain_stays_locked_while_a_node_of_the_run_lives(tmp_path: Path) -> None:
     run, domain = start_run("run.duration=9", "--rate", "0.5", "--bag-dir", str(tmp_path), "--name", "a")
     try:
         wait_for_step(domain, run, 100)
@@ -157,7 +155,7 @@ def test_finding_3_the_domain_stays_locked_while_a_node_of_the_run_lives(tmp_pat
 SMALL_SWEEP = ["speeds=[50.0]", "loads=[rated]", "duration=2"]
 
 
-def test_finding_4_a_second_sweep_into_the_same_folder_is_refused(tmp_path: Path) -> None:
+def test_a_second_sweep_into_the_same_folder_is_refused(tmp_path: Path) -> None:
     first = subprocess.Popen(
         [sys.executable, "-m", "pmeds_ros.cli", "sweep", *SMALL_SWEEP, "--out", str(tmp_path), "--quiet"],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
@@ -176,7 +174,7 @@ def test_finding_4_a_second_sweep_into_the_same_folder_is_refused(tmp_path: Path
     assert all(bag_problem(p) is None for p in (tmp_path / "runs").iterdir() if p.suffix != ".run")
 
 
-def test_finding_5_ctrl_c_ends_compare_undamped_entirely(tmp_path: Path) -> None:
+def test_ctrl_c_ends_compare_undamped_entirely(tmp_path: Path) -> None:
     run, domain = start_run("--compare-undamped", "run.duration=9", "--rate", "0.5", "--bag-dir", str(tmp_path))
     wait_for_step(domain, run, 100)
     run.send_signal(signal.SIGINT)
@@ -185,7 +183,7 @@ def test_finding_5_ctrl_c_ends_compare_undamped_entirely(tmp_path: Path) -> None
     assert "== undamped" not in out  # the second run never starts
 
 
-def test_finding_9_overrides_may_follow_options(tmp_path: Path) -> None:
+def test_overrides_may_follow_options(tmp_path: Path) -> None:
     result = cli("run", "--quiet", *UNIT_SHORT, "--bag-dir", str(tmp_path), "run.seed=2", "--name", "late")
     assert result.returncode == 0, result.stdout + result.stderr
     config = by_topic(tmp_path / "late", [RUN_CONFIG.path])[RUN_CONFIG.path][0]
@@ -194,7 +192,7 @@ def test_finding_9_overrides_may_follow_options(tmp_path: Path) -> None:
     assert wrong.returncode == 2 and "unrecognized arguments: --no-such-option" in wrong.stderr
 
 
-# ---- findings 6-8: checked before the first node starts, one line, no bag -------------
+# ---- checked before the first node starts, one line, no bag -------------
 
 PROFILE_HEADER = "position,vertical,lateral\n"
 PROFILES = {
@@ -229,9 +227,7 @@ PRE_START = [  # (command-line arguments after `run`, what the one line must say
 
 
 @pytest.mark.parametrize("args,expected", PRE_START, ids=[" ".join(a) for a, _ in PRE_START])
-def test_findings_6_to_8_bad_runs_stop_before_any_node_with_one_line(
-    tmp_path: Path, args: list[str], expected: str
-) -> None:
+def test_bad_runs_stop_before_any_node_with_one_line(tmp_path: Path, args: list[str], expected: str) -> None:
     bags, stray = tmp_path / "bags", tmp_path / "a-file"
     stray.write_text("not a folder")
     profiles = {name: tmp_path / f"{name}.csv" for name in (*PROFILES, "binary")}
@@ -253,7 +249,7 @@ def test_findings_6_to_8_bad_runs_stop_before_any_node_with_one_line(
     assert not bags.exists() or list(bags.iterdir()) == []  # no bag, no run folder: no node was started
 
 
-def test_finding_8_a_lockstep_run_without_controller_says_so(tmp_path: Path) -> None:
+def test_a_lockstep_run_without_controller_says_so(tmp_path: Path) -> None:
     result = cli(
         "run", *UNIT_SHORT, "--controller", "lockstep", "--ready-timeout", "40", "--bag-dir", str(tmp_path), "--quiet"
     )  # 40 s: time for the rig's own nodes to come up on a loaded machine
@@ -293,7 +289,7 @@ def broken_bag(kind: str, good: Path, tmp_path: Path) -> Path:
 
 
 @pytest.mark.parametrize("kind", BAD_BAGS)
-def test_finding_7_analyze_and_play_give_one_line_on_a_bad_bag(cut_short: Path, tmp_path: Path, kind: str) -> None:
+def test_analyze_and_play_give_one_line_on_a_bad_bag(cut_short: Path, tmp_path: Path, kind: str) -> None:
     bag = broken_bag(kind, cut_short, tmp_path)
     for command in (["analyze", str(bag), "--no-plots"], ["play", str(bag), "--rate", "0", "--domain-id", "7"]):
         result = cli(*command, timeout=120)
@@ -302,7 +298,7 @@ def test_finding_7_analyze_and_play_give_one_line_on_a_bad_bag(cut_short: Path, 
         assert "Traceback" not in result.stderr
 
 
-def test_finding_7_a_bag_cut_short_is_analysed_and_labelled_partial(cut_short: Path) -> None:
+def test_a_bag_cut_short_is_analysed_and_labelled_partial(cut_short: Path) -> None:
     result = cli("analyze", str(cut_short), "--no-plots")
     assert result.returncode == 1, result.stdout + result.stderr  # never a run's result
     assert "PARTIAL: " in result.stdout and "incomplete: interrupted" in result.stdout

@@ -26,7 +26,7 @@ from pmeds_ros.physics.electromagnetics.sway_dynamics import (
     sway_dynamic_stiffness,
     sway_stiffness_map,
 )
-from tests.eddy_time_domain import time_domain_response
+from tests.physics.electromagnetics.eddy_time_domain import time_domain_response
 
 CAR_SWAY = 2.0 * math.pi * 1.2  # rad/s, near the car body's lateral modes
 BOGIE_SWAY = 2.0 * math.pi * 8.0  # rad/s

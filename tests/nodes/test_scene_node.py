@@ -1,4 +1,4 @@
-"""The rig as RViz / Foxglove see it (issue 15, item 4): boxes at the simulated poses in
+"""The rig as RViz / Foxglove see it: boxes at the simulated poses in
 `world`, whose rotations move the car body's floor points as the model's own point
 Jacobians do; and, through the graph, `run --scene` recording markers at 30 Hz and the
 car-body accelerations every step, equal to what vehicle_state implies."""

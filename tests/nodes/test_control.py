@@ -25,7 +25,7 @@ from tests.conftest import cli, node_pid, node_pids, start_run, wait_for_step
 
 pytestmark = pytest.mark.graph  # real node processes: the slow tier
 
-EXTERNAL = Path(__file__).parent / "clients" / "external_skyhook.py"
+EXTERNAL = Path(__file__).parent.parent / "clients" / "external_skyhook.py"
 # the controller tests exchange every step: the per-step mode is the one for 1 kHz controllers
 SHORT = ["run.duration=0.5", "run.settle_time=0.1", "run.coupling_steps=1"]
 GAIN = 2000.0  # N s/m

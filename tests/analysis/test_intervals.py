@@ -1,4 +1,4 @@
-"""Monte Carlo statistics of a sweep (issue 12, item 2): the 95 % interval is Student's t
+"""Monte Carlo statistics of a sweep: the 95 % interval is Student's t
 (checked against scipy's own interval and against its coverage on known data), per-case
 means, and the seed's claims judged against the intervals on constructed seeds whose
 answer is known by construction."""

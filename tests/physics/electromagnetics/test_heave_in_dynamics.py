@@ -116,4 +116,4 @@ def test_modal_damping_of_the_body_changes_by_the_heave_damping(scenario: Scenar
     body = next(m for m in modes(model) if m.dominant[0] == "body_z")
     flat = dataclasses.replace(model, damping=model.damping - np.diag([0.0, model.heave_damping[0]]))
     body_flat = next(m for m in modes(flat) if m.dominant[0] == "body_z")
-    assert body.damping_ratio < body_flat.damping_ratio < 0.005  # almost undamped either way (issue 10)
+    assert body.damping_ratio < body_flat.damping_ratio < 0.005  # almost undamped either way

@@ -1,4 +1,4 @@
-"""What a ROS user relies on (issue 15): every header stamped with the simulated time of
+"""What a ROS user relies on: every header stamped with the simulated time of
 the step it describes and in the `world` frame, as the .msg comments say; a STARTING status
 before simulated time moves; parameters that mean what they say (a live `rate`, read-only
 ones refused with a reason, the scenario kept beside the bag); and bag metadata in the
