@@ -17,7 +17,7 @@ from pathlib import Path
 from pmeds_ros.config import ConfigError
 from pmeds_ros.physics.electromagnetics.force_tables import ForceTables
 from pmeds_ros.physics.scenario import Scenario
-from pmeds_ros.physics.simulation.monolithic import build_vehicle
+from pmeds_ros.physics.simulation.block_step import build_vehicle
 from pmeds_ros.physics.track.irregularity import load_profile_csv
 from pmeds_ros.physics.vehicles.linear_model import linearise, modes
 from pmeds_ros.physics.vehicles.trim import TrimError

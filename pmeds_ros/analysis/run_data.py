@@ -23,7 +23,7 @@ from pmeds_ros.physics.electromagnetics.force_tables import ForceTables, load_ta
 from pmeds_ros.physics.ride.metrics import PointMetrics
 from pmeds_ros.physics.ride.streaming import RideAccumulator
 from pmeds_ros.physics.scenario import Scenario
-from pmeds_ros.physics.simulation.monolithic import build_vehicle
+from pmeds_ros.physics.simulation.block_step import build_vehicle
 from pmeds_ros.physics.vehicles.vehicle import Vehicle
 
 PLOT_SAMPLES = 20_000  # most points of a plotted history; longer runs are thinned to every d-th step

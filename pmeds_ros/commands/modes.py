@@ -11,7 +11,7 @@ import numpy as np
 
 from pmeds_ros.config import DEFAULT_SCENARIO, load_scenario
 from pmeds_ros.physics.electromagnetics.force_tables import load_tables
-from pmeds_ros.physics.simulation.monolithic import build_vehicle
+from pmeds_ros.physics.simulation.block_step import build_vehicle
 from pmeds_ros.physics.vehicles.linear_model import linearise, modes
 
 HELP = "trim and linearise a scenario's vehicle; print natural frequencies, damping ratios and mode shapes"

@@ -29,7 +29,7 @@ from pmeds_ros.interface.topics import CONSUMER_PROGRESS, CONTROL_COMMAND, MAGNE
 from pmeds_ros.physics.arrays import FloatArray
 from pmeds_ros.physics.control import CommandRejectedError, check_command
 from pmeds_ros.physics.electromagnetics.magnet_forces import ForceSample
-from pmeds_ros.physics.simulation.monolithic import block_rows
+from pmeds_ros.physics.simulation.block_step import block_rows
 from pmeds_ros.physics.track.irregularity import UnitExcitation
 
 Controller = Literal["none", "lockstep", "latest"]

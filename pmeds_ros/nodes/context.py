@@ -12,7 +12,7 @@ import yaml
 from pmeds_ros.config import validate
 from pmeds_ros.physics.electromagnetics.force_tables import ForceTables, load_tables
 from pmeds_ros.physics.scenario import Scenario
-from pmeds_ros.physics.simulation.monolithic import build_vehicle
+from pmeds_ros.physics.simulation.block_step import build_vehicle
 from pmeds_ros.physics.vehicles.vehicle import Vehicle
 
 

@@ -1,11 +1,11 @@
 """Vehicle dynamics node: owns simulated time and steps the vehicle in lockstep.
 
-A thin adapter of `interface.lockstep.Lockstep` (which inputs a block waits for) and the
-physics core (`advance_block`). At a block's first step k it publishes /clock (t_k) and
-unit_kinematics, feeds magnet_forces, track_excitation and control_command into the
-lockstep, integrates the block once the lockstep hands it out, publishes the next block's
-kinematics and then vehicle_state for the block's steps. It publishes run_config
-(transient local) and run_status.
+A thin driver of `interface.lockstep.Lockstep` (which inputs a block waits for) and the
+block step of the physics core (`physics.simulation.block_step.step_block`). At a block's
+first step k it publishes /clock (t_k) and unit_kinematics, feeds magnet_forces,
+track_excitation and control_command into the lockstep, advances the block once the
+lockstep hands it out, publishes the next block's kinematics and then vehicle_state for
+the block's steps. It publishes run_config (transient local) and run_status.
 
 Stepping starts once the node's topics are connected and it is told to start: at once
 with `autostart:=true`, else on SIGUSR1 (what the orchestrator sends when every node is up).
@@ -57,11 +57,8 @@ from pmeds_ros.nodes.runtime import run_node
 from pmeds_ros.physics.arrays import FloatArray
 from pmeds_ros.physics.control import CommandRejectedError
 from pmeds_ros.physics.electromagnetics.magnet_forces import ForceSample
-from pmeds_ros.physics.simulation.gap_events import GapEventError
-from pmeds_ros.physics.simulation.monolithic import advance_block, block_gaps, check_limits, stepper
+from pmeds_ros.physics.simulation.block_step import build_rig, kinematics, step_block
 from pmeds_ros.physics.track.irregularity import UnitExcitation
-from pmeds_ros.physics.vehicles.linear_model import track_inputs
-from pmeds_ros.physics.vehicles.vehicle import unit_kinematics
 
 
 class DynamicsNode(RigNode):
@@ -95,7 +92,7 @@ class DynamicsNode(RigNode):
         run = self.ctx.scenario.run
         self.h, self.h_ns = run.time_step, self.ctx.time_step_ns
         self.vehicle = self.ctx.vehicle
-        self.stepper = stepper(self.ctx.scenario, self.ctx.tables, self.vehicle)
+        self.rig = build_rig(self.ctx.scenario, self.ctx.tables, self.vehicle)
         self.lockstep = Lockstep(
             run.n_steps,
             run.coupling_steps,
@@ -259,8 +256,7 @@ class DynamicsNode(RigNode):
             delay = self.pace_wall + (k - self.pace_step) * self.h / self.rate - time.perf_counter()
             if delay > 0:
                 time.sleep(delay)
-        n = self.vehicle.n_dof
-        msg = fill(self.kin_msg, unit_kinematics(self.vehicle, self.x[:n], self.x[n:]))
+        msg = fill(self.kin_msg, kinematics(self.rig, self.x))
         msg.header.stamp = stamp(k, self.h_ns)
         msg.step = k
         self.pub_kin.publish(msg)
@@ -271,29 +267,23 @@ class DynamicsNode(RigNode):
         if block is None:
             return
         k = block.step
-        inputs = track_inputs(block.track)
-        states, acc, self.x = advance_block(self.stepper, self.x, inputs, block.forces, block.command)
-        gaps = block_gaps(self.vehicle, states, block.track.vertical[: states.shape[0]])
-        event = None
-        try:
-            check_limits(self.stepper, self.ctx.scenario.limits, k, states, gaps, self.x, block.track.vertical)
-        except GapEventError as exc:
-            event = exc  # the block's states are published first: the bag ends with the event's step
+        b = step_block(self.rig, k, self.x, block.track, block.forces, block.command)
+        self.x = b.next_state
         following = self.lockstep.advance()
-        if following is not None and event is None:
+        if following is not None and b.event is None:
             self.begin_block(following)  # the next block's kinematics first: the force node waits for them
         n = self.vehicle.n_dof
         state = VehicleState()
         state.header.stamp = stamp(k, self.h_ns)
         state.header.frame_id = FRAME
         state.step = k
-        state.rows = states.shape[0]
-        state.position, state.velocity = pack(states[:, :n]), pack(states[:, n:])
-        state.acceleration = pack(acc)
-        state.gap = pack(gaps)
-        self.pub_state.publish(state)
-        if event is not None:
-            self.fail(ExitCode.TOUCHDOWN, str(event))
+        state.rows = b.states.shape[0]
+        state.position, state.velocity = pack(b.states[:, :n]), pack(b.states[:, n:])
+        state.acceleration = pack(b.acceleration)
+        state.gap = pack(b.gap)
+        self.pub_state.publish(state)  # the event's block too: the bag ends with the event's step
+        if b.event is not None:
+            self.fail(ExitCode.TOUCHDOWN, str(b.event))
         if k >= self.next_status:
             self.next_status += self.status_every
             self.publish_status(RunStatus.RUNNING, "")

@@ -1,9 +1,12 @@
-"""Magnet force node: a thin wrapper of the electromagnetics core.
+"""Magnet force node: a thin driver of the block step's forces
+(`physics.simulation.block_step.unit_forces_at`).
 
 At each coupling step k it takes unit_kinematics of step k and the row of step k of
 track_excitation (received ahead), and publishes magnet_forces (pmeds_msgs/MagnetForces):
 lift, drag, lateral and end-field damping forces per unit with their local derivatives,
-from the cached tables.
+from the cached tables. A gap the tables do not cover cannot come from the rig's own
+dynamics (it checks every state against the gap limits before it publishes it); the
+error it raises ends the node with that error's own exit status.
 """
 
 from __future__ import annotations
@@ -13,13 +16,12 @@ import sys
 from pmeds_msgs.msg import MagnetForces, TrackExcitation, UnitKinematics
 
 from pmeds_ros.interface.convert import fill, unpack
-from pmeds_ros.interface.exit_codes import ExitCode
 from pmeds_ros.interface.lockstep import TrackBuffer
 from pmeds_ros.interface.topics import MAGNET_FORCES, TRACK_EXCITATION, UNIT_KINEMATICS
 from pmeds_ros.nodes.base import RigNode
 from pmeds_ros.nodes.context import load_context
 from pmeds_ros.nodes.runtime import run_node
-from pmeds_ros.physics.electromagnetics.magnet_forces import TouchdownError, unit_forces
+from pmeds_ros.physics.simulation.block_step import unit_forces_at
 from pmeds_ros.physics.track.irregularity import UnitExcitation
 from pmeds_ros.physics.vehicles.vehicle import Kinematics
 
@@ -51,22 +53,7 @@ class ForceNode(RigNode):
         if track is None:
             return
         msg = self.kinematics.pop(k)
-        kin = unpack(Kinematics, msg)
-        try:
-            f = unit_forces(
-                self.ctx.tables,
-                self.speed,
-                kin.height,
-                kin.vertical_velocity,
-                kin.lateral_velocity,
-                kin.relative_velocity,
-                track.vertical[0],
-                track.vertical_velocity[0],
-                track.lateral_velocity[0],
-            )
-        except (TouchdownError, ValueError) as exc:
-            self.get_logger().fatal(f"step {k}: {exc}")
-            raise SystemExit(int(ExitCode.TOUCHDOWN)) from exc
+        f = unit_forces_at(self.ctx.tables, self.speed, unpack(Kinematics, msg), track)
         out = fill(self.out, f)
         out.header = msg.header
         out.step = k

@@ -23,7 +23,7 @@ from pmeds_ros.interface.topics import CLOCK, FRAME, TRACK_EXCITATION
 from pmeds_ros.nodes.base import RigNode, stamp, step_of
 from pmeds_ros.nodes.context import default_track_blocks, load_context
 from pmeds_ros.nodes.runtime import run_node
-from pmeds_ros.physics.simulation.monolithic import block_rows, excitation
+from pmeds_ros.physics.simulation.block_step import block_rows, excitation
 
 
 class TrackNode(RigNode):

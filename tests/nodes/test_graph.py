@@ -21,7 +21,8 @@ from pmeds_ros.interface.topics import NAMESPACE, RUN_CONFIG
 from pmeds_ros.orchestrator import run_files
 from pmeds_ros.physics.electromagnetics.force_tables import load_tables
 from pmeds_ros.physics.electromagnetics.magnet_forces import ForceSample
-from pmeds_ros.physics.simulation.monolithic import advance_block, block_rows, simulate, stepper
+from pmeds_ros.physics.simulation.block_step import advance_block, block_rows, build_rig
+from pmeds_ros.physics.simulation.monolithic import simulate
 from pmeds_ros.physics.track.irregularity import UnitExcitation
 from tests.conftest import by_topic, cli, get_parameter, raw_by_topic, set_parameter, start_run, stop
 
@@ -118,7 +119,7 @@ def check_lockstep(bag: Path, scenario_path: Path, overrides: list[str], starts:
     forces = {m.step: m for m in messages["/pmeds/magnet_forces"]}
     states = {m.step: m for m in messages["/pmeds/vehicle_state"]}
     scenario, _ = load_scenario(scenario_path, overrides)
-    s = stepper(scenario, load_tables(scenario.electromagnetics))
+    s = build_rig(scenario, load_tables(scenario.electromagnetics))
     n, n_units, block = s.vehicle.n_dof, s.vehicle.n_units, scenario.run.coupling_steps
     assert sorted(states) == list(range(0, scenario.run.n_steps + 1, block))
     for k in starts:

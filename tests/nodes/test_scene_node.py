@@ -18,7 +18,7 @@ from pmeds_ros.config import CONFIG_DIR, load_scenario
 from pmeds_ros.interface.scene import quaternion, scene_boxes
 from pmeds_ros.interface.topics import FRAME
 from pmeds_ros.physics.electromagnetics.force_tables import load_tables
-from pmeds_ros.physics.simulation.monolithic import build_vehicle
+from pmeds_ros.physics.simulation.block_step import build_vehicle
 from pmeds_ros.physics.vehicles.vehicle import Vehicle
 from tests.conftest import by_topic, cli
 

@@ -17,7 +17,8 @@ from pmeds_ros.config import CONFIG_DIR, ConfigError, load_scenario
 from pmeds_ros.physics.arrays import FloatArray
 from pmeds_ros.physics.constants import STANDARD_GRAVITY
 from pmeds_ros.physics.electromagnetics.force_tables import ForceTables, load_tables
-from pmeds_ros.physics.simulation.monolithic import simulate, stepper
+from pmeds_ros.physics.simulation.block_step import build_rig
+from pmeds_ros.physics.simulation.monolithic import simulate
 from pmeds_ros.physics.track import spectra
 from pmeds_ros.physics.track.irregularity import random_profile
 from pmeds_ros.physics.vehicles import registry
@@ -92,7 +93,7 @@ def test_a_registered_vehicle_model_runs_from_a_scenario_file(registered: None, 
     scenario, _ = load_scenario(scenario_file(tmp_path, "none"))
     assert isinstance(scenario.vehicle, RigidMassSpec) and scenario.vehicle.mass == 1200.0
     tables = load_tables(scenario.electromagnetics)
-    s = stepper(scenario, tables)
+    s = build_rig(scenario, tables)
     # one mass on the levitation stiffness: f = sqrt(-dL/dg / m) / 2 pi, from the tables directly
     k = -float(tables.evaluate(s.vehicle.trim_heights, 60.0, np.zeros(1)).lift_dgap[0])
     (mode,) = modes(s.model)

@@ -13,7 +13,7 @@ from pmeds_ros.physics.electromagnetics.force_tables import ForceTables, load_ta
 from pmeds_ros.physics.electromagnetics.heave_dynamics import heave_damping_limit
 from pmeds_ros.physics.electromagnetics.magnet_forces import unit_forces
 from pmeds_ros.physics.scenario import Scenario
-from pmeds_ros.physics.simulation.monolithic import build_vehicle
+from pmeds_ros.physics.simulation.block_step import build_vehicle
 from pmeds_ros.physics.vehicles.linear_model import linearise, remainder_force
 
 

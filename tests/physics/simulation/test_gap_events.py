@@ -12,15 +12,9 @@ import pytest
 from pmeds_ros.config import load_scenario
 from pmeds_ros.physics.electromagnetics.force_tables import ForceTables, load_tables
 from pmeds_ros.physics.scenario import GapLimits, Scenario
+from pmeds_ros.physics.simulation.block_step import advance_block, block_gaps, build_rig, check_limits, forces_at
 from pmeds_ros.physics.simulation.gap_events import GapEventError, dominant_mode
-from pmeds_ros.physics.simulation.monolithic import (
-    advance_block,
-    block_gaps,
-    check_limits,
-    forces_at,
-    run_blocks,
-    stepper,
-)
+from pmeds_ros.physics.simulation.monolithic import run_blocks
 from pmeds_ros.physics.track.irregularity import UnitExcitation
 from pmeds_ros.physics.vehicles.linear_model import modes
 
@@ -44,18 +38,18 @@ def test_a_magnet_thrown_from_trim_ends_the_run_at_the_step_it_reaches_the_limit
     into its block. The event's step is the first step whose gap, computed here from the
     states, is past the limit, and the mode is the magnet's own (28 Hz)."""
     scenario, tables = unit_setup
-    s = stepper(scenario, tables)
+    s = build_rig(scenario, tables)
     n = s.vehicle.n_dof
     x = np.zeros(2 * n)
     x[n + 1] = velocity  # magnet, m/s
     track = still_track(10)
-    states, _, following = advance_block(s, x, np.zeros((11, 3)), forces_at(s, tables, scenario.run.speed, x, track))
+    states, _, following = advance_block(s, x, np.zeros((11, 3)), forces_at(s, x, track))
     gaps = block_gaps(s.vehicle, states, track.vertical[:10])
     limits = scenario.limits
     past = gaps[:, 0] <= limits.touchdown_gap if velocity < 0 else gaps[:, 0] >= limits.liftoff_gap
     assert not past[0] and past.any()  # inside the block, after its coupling step
     with pytest.raises(GapEventError) as caught:
-        check_limits(s, limits, 500, states, gaps, following, track.vertical)
+        check_limits(s, 500, states, gaps, following, track.vertical)
     e = caught.value
     assert (e.event, e.step, e.unit) == (event, 500 + int(np.argmax(past)), "unit")
     assert e.built_up.mode.dominant == ("magnet_z",)
@@ -67,22 +61,22 @@ def test_the_next_blocks_first_state_is_checked_before_its_forces(unit_setup: tu
     """A block whose own steps are clear but whose last state (the next block's first,
     where the force node looks up the tables) is past the limit ends the run there."""
     scenario, tables = unit_setup
-    s = stepper(scenario, tables)
+    s = build_rig(scenario, tables)
     n = s.vehicle.n_dof
     states = np.zeros((10, 2 * n))
     following = np.zeros(2 * n)
     following[1] = scenario.limits.touchdown_gap - s.vehicle.trim_heights[0]  # magnet down onto the limit
     gaps = block_gaps(s.vehicle, states, np.zeros((10, 1)))
-    check_limits(s, scenario.limits, 0, states, gaps, following, np.zeros((10, 1)))  # the run's last row: no next
+    check_limits(s, 0, states, gaps, following, np.zeros((10, 1)))  # the run's last row: no next
     with pytest.raises(GapEventError, match="touchdown of magnet unit unit at step 10"):
-        check_limits(s, scenario.limits, 0, states, gaps, following, np.zeros((11, 1)))
+        check_limits(s, 0, states, gaps, following, np.zeros((11, 1)))
 
 
 def test_the_mode_found_is_the_one_whose_energy_the_state_holds(unit_setup: tuple[Scenario, ForceTables]) -> None:
     """A state built from two modes, with 90 % of its energy in the body mode: that mode,
     and its share to 1e-9 (the modes are M-orthogonal, so the energies add)."""
     scenario, tables = unit_setup
-    s = stepper(scenario, tables)
+    s = build_rig(scenario, tables)
     body, magnet = modes(s.model)[:2]
     w_body = 2 * np.pi * body.frequency
     q = np.sqrt(2 * 0.9) / w_body * body.shape  # energy 0.9 as displacement

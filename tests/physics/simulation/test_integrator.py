@@ -13,17 +13,10 @@ from pmeds_ros.config import CONFIG_DIR, load_scenario
 from pmeds_ros.physics.arrays import FloatArray
 from pmeds_ros.physics.electromagnetics.force_tables import ForceTables, load_tables
 from pmeds_ros.physics.scenario import Scenario
-from pmeds_ros.physics.simulation import monolithic
+from pmeds_ros.physics.simulation import block_step
+from pmeds_ros.physics.simulation.block_step import Rig, advance_block, build_rig, build_vehicle, forces_at
 from pmeds_ros.physics.simulation.integrator import Discretisation, discretise, integrate_block
-from pmeds_ros.physics.simulation.monolithic import (
-    Stepper,
-    advance_block,
-    build_vehicle,
-    forces_at,
-    prepare,
-    simulate,
-    stepper,
-)
+from pmeds_ros.physics.simulation.monolithic import prepare, simulate
 from pmeds_ros.physics.track.irregularity import UnitExcitation
 from pmeds_ros.physics.vehicles.linear_model import LinearModel, linearise, modes, remainder_force
 
@@ -84,7 +77,7 @@ def magnet_free_decay(scenario: Scenario, tables: ForceTables, h: float, couplin
     forces: the state at t = duration for step h and the remainder held `coupling` steps."""
     run = dataclasses.replace(scenario.run, time_step=h, duration=duration, coupling_steps=coupling)
     sc = dataclasses.replace(scenario, run=run)
-    s = stepper(sc, tables)
+    s = build_rig(sc, tables)
     n = s.vehicle.n_dof
     steps = round(duration / h)
     track = still_track(steps, s.vehicle.n_units)
@@ -92,7 +85,7 @@ def magnet_free_decay(scenario: Scenario, tables: ForceTables, h: float, couplin
     x = np.zeros(2 * n)
     x[1] = 1e-3  # magnet 1 mm up: the gap and the spring are off trim
     for k in range(0, steps, coupling):
-        sample = forces_at(s, tables, run.speed, x, track, k)
+        sample = forces_at(s, x, track, k)
         _, _, x = advance_block(s, x, u[k : k + coupling + 1], sample)
     return x
 
@@ -102,7 +95,7 @@ def test_free_decay_of_the_magnet_unit_has_its_modal_damping(unit_setup: tuple[S
     in the loop every step: the logarithmic decrement of the modal coordinate matches the
     mode's damping ratio from the linearisation (the end-field plates' damping)."""
     scenario, tables = unit_setup
-    s = stepper(scenario, tables)
+    s = build_rig(scenario, tables)
     magnet = max(modes(s.model), key=lambda m: m.frequency)
     n = s.vehicle.n_dof
     steps = 300
@@ -114,7 +107,7 @@ def test_free_decay_of_the_magnet_unit_has_its_modal_damping(unit_setup: tuple[S
     for k in range(steps + 1):
         eta[k] = magnet.shape @ s.model.mass @ x[:n]
         if k < steps:
-            _, _, x = advance_block(s, x, u[k : k + 2], forces_at(s, tables, scenario.run.speed, x, track, k))
+            _, _, x = advance_block(s, x, u[k : k + 2], forces_at(s, x, track, k))
     peaks = [i for i in range(1, steps) if eta[i] > eta[i - 1] and eta[i] >= eta[i + 1] and eta[i] > 0]
     values = [eta[i] - 0.125 * (eta[i + 1] - eta[i - 1]) ** 2 / (eta[i + 1] - 2 * eta[i] + eta[i - 1]) for i in peaks]
     decrement = np.log(values[0] / values[5]) / 5
@@ -153,8 +146,8 @@ def test_linear_part_is_exact_whatever_the_step(unit_setup: tuple[Scenario, Forc
 
 def test_remainder_is_zero_at_trim(unit_setup: tuple[Scenario, ForceTables]) -> None:
     scenario, tables = unit_setup
-    s = stepper(scenario, tables)
-    sample = forces_at(s, tables, scenario.run.speed, np.zeros(2 * s.vehicle.n_dof), still_track(0, 1), 0)
+    s = build_rig(scenario, tables)
+    sample = forces_at(s, np.zeros(2 * s.vehicle.n_dof), still_track(0, 1), 0)
     r = remainder_force(s.model, s.vehicle, np.zeros(2), sample, np.zeros(1))
     assert np.max(np.abs(r)) < 1e-6 * s.vehicle.trim_lift[0]
 
@@ -178,7 +171,7 @@ def recursion(d: Discretisation, x0: FloatArray, inputs: FloatArray, force: Floa
 Block = tuple[FloatArray, FloatArray, FloatArray]
 
 
-def run_blocks(scenario: Scenario, tables: ForceTables) -> tuple[Stepper, list[Block]]:
+def run_blocks(scenario: Scenario, tables: ForceTables) -> tuple[Rig, list[Block]]:
     """The (x0, inputs, force) of every block `simulate` integrates in a run of the scenario."""
     prepared = prepare(scenario, tables)
     blocks: list[Block] = []
@@ -188,7 +181,7 @@ def run_blocks(scenario: Scenario, tables: ForceTables) -> tuple[Stepper, list[B
         return integrate_block(d, x0, inputs, force)
 
     with pytest.MonkeyPatch.context() as patch:
-        patch.setattr(monolithic, "integrate_block", recording)
+        patch.setattr(block_step, "integrate_block", recording)
         simulate(scenario, tables, prepared=prepared)
     return prepared[0], blocks
 

@@ -13,7 +13,8 @@ from pmeds_ros.config import CONFIG_DIR, load_scenario
 from pmeds_ros.physics.constants import STANDARD_GRAVITY
 from pmeds_ros.physics.electromagnetics.force_tables import ForceTables, load_tables
 from pmeds_ros.physics.scenario import Scenario
-from pmeds_ros.physics.simulation.monolithic import build_vehicle, simulate
+from pmeds_ros.physics.simulation.block_step import build_vehicle
+from pmeds_ros.physics.simulation.monolithic import simulate
 from pmeds_ros.physics.vehicles.car import CarSpec
 from pmeds_ros.physics.vehicles.linear_model import LinearModel, linearise, modes
 from pmeds_ros.physics.vehicles.vehicle import Vehicle

@@ -13,7 +13,8 @@ from pmeds_ros.physics.constants import STANDARD_GRAVITY
 from pmeds_ros.physics.electromagnetics.force_tables import ForceTables, load_tables
 from pmeds_ros.physics.ride.metrics import sperling_index, sperling_weighting
 from pmeds_ros.physics.scenario import Scenario
-from pmeds_ros.physics.simulation.monolithic import build_vehicle, simulate, simulate_metrics
+from pmeds_ros.physics.simulation.block_step import build_vehicle
+from pmeds_ros.physics.simulation.monolithic import simulate, simulate_metrics
 from pmeds_ros.physics.track.irregularity import TrackSpec, random_profile, unit_excitation
 from pmeds_ros.physics.track.spectra import PSDS
 

@@ -10,7 +10,7 @@ import pytest
 from pmeds_ros.config import CONFIG_DIR, load_scenario
 from pmeds_ros.physics.constants import STANDARD_GRAVITY
 from pmeds_ros.physics.electromagnetics.force_tables import load_tables
-from pmeds_ros.physics.simulation.monolithic import build_vehicle
+from pmeds_ros.physics.simulation.block_step import build_vehicle
 from pmeds_ros.physics.vehicles.linear_model import linearise, modes
 
 
