@@ -16,10 +16,6 @@ from pathlib import Path
 from types import SimpleNamespace
 from typing import Any
 
-# the nodes run single-threaded BLAS (orchestrator); so does the monolithic reference here,
-# so that both add up in the same order and agree bit for bit. Set before numpy loads.
-os.environ["OPENBLAS_NUM_THREADS"] = os.environ["OMP_NUM_THREADS"] = "1"
-
 import pytest
 
 from pmeds_ros.config import load_electromagnetics

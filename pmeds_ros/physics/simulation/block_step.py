@@ -68,7 +68,11 @@ class Rig:
 
 
 def single_threaded_blas() -> None:
-    """One BLAS thread in this process, for bit-identical blocks whatever the load."""
+    """One BLAS thread in this process, for bit-identical blocks whatever the load: numpy's
+    BLAS (the block's products) and scipy's own (the exact step's matrix exponential),
+    which is loaded here first so that the limit reaches it."""
+    import scipy.linalg  # noqa: F401  (loads scipy's BLAS)
+
     threadpool_limits(limits=1, user_api="blas")
 
 

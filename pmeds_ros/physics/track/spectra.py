@@ -1,5 +1,6 @@
-"""Track irregularity spectra: one-sided spatial PSDs by name, in one registry.
-profiles, and the excitation they give each magnet unit.
+"""Track irregularity spectra: one-sided spatial PSDs by name, in one registry (the
+profiles sampled from them and the excitation each magnet unit sees are in
+`irregularity.py`).
 
 Conventions (every PSD in this module):
 - one-sided, in the spatial angular frequency Omega (rad/m): the variance of a profile is
