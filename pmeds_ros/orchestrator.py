@@ -16,7 +16,7 @@ import sys
 import tempfile
 import threading
 import time
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from datetime import datetime
 from pathlib import Path
@@ -24,15 +24,17 @@ from typing import IO, Any
 
 import yaml
 
+from pmeds_ros import watch
 from pmeds_ros.bagio import final_metrics
 from pmeds_ros.interface import status
-from pmeds_ros.interface.exit_codes import ExitCode
-from pmeds_ros.interface.nodes import BY_NAME, NODES
-from pmeds_ros.interface.topics import BY_PATH, CONTROL_COMMAND, UNIT_KINEMATICS, VEHICLE_STATE
+from pmeds_ros.interface.nodes import NODES, NodeSpec, RunFacts
+from pmeds_ros.interface.plan import PlannedNode, RunPlaces, plan_run
+from pmeds_ros.interface.topics import VEHICLE_STATE
 from pmeds_ros.nodes.supervision import PARENT_ENV
 from pmeds_ros.physics.electromagnetics.force_tables import load_tables
 from pmeds_ros.physics.ride.metrics import METRIC_FIELDS, PEAK_LIMIT, RMS_LIMIT, grade
 from pmeds_ros.physics.scenario import Scenario
+from pmeds_ros.physics.simulation.monolithic import build_vehicle
 from pmeds_ros.preflight import RunPlace, check_run
 
 DOMAIN_RANGE = range(1, 102)  # ROS 2 domain IDs that map to valid ports on Linux
@@ -119,7 +121,8 @@ class RunOptions:
 
 def run_files(bag: Path) -> Path:
     """The folder beside a bag with what produced it: the resolved scenario the nodes ran
-    (scenario.yaml) and each node's log (<node>.log)."""
+    (scenario.yaml), the run plan (plan.yaml: the nodes, their parameters and the
+    topics, `interface.plan`) and each node's log (<node>.log)."""
     return bag.with_name(bag.name + ".run")
 
 
@@ -134,8 +137,11 @@ class RunReport:
     peak_rss: dict[str, int | None] = field(default_factory=dict)
 
 
-def run(scenario: Scenario, resolved: dict[str, Any], options: RunOptions) -> RunReport:
-    """Run the scenario through the node graph and record it; raises RunError on failure."""
+def run(
+    scenario: Scenario, resolved: dict[str, Any], options: RunOptions, specs: Sequence[NodeSpec] = NODES
+) -> RunReport:
+    """Run the scenario through the node graph of the table `specs` (interface.nodes: the
+    rig's by default; a caller may add rows) and record it; raises RunError on failure."""
     tables = load_tables(scenario.electromagnetics)  # build the cache once here, not in every node
     name = options.name or f"{scenario.run.name}-{datetime.now().strftime('%Y%m%d-%H%M%S')}"
     check_run(
@@ -145,6 +151,7 @@ def run(scenario: Scenario, resolved: dict[str, Any], options: RunOptions) -> Ru
             options.bag_dir, name, options.domain_id, options.stall_timeout, options.ready_timeout, options.thin_state
         ),
     )
+    vehicle = build_vehicle(scenario, tables)  # its measuring points name the scene's topics
     bag = options.bag_dir / name
     run_dir = run_files(bag)
     for folder in (bag, run_dir):
@@ -162,33 +169,15 @@ def run(scenario: Scenario, resolved: dict[str, Any], options: RunOptions) -> Ru
         run_dir.mkdir()
         scenario_file = run_dir / "scenario.yaml"
         scenario_file.write_text(yaml.safe_dump(resolved, sort_keys=False))
+        places = RunPlaces(scenario_file, run_dir / "plan.yaml", bag, name)
+        plan = plan_run(specs, options, places, RunFacts(tuple(vehicle.measuring_points)))
+        places.plan_file.write_text(plan.to_yaml())
         env = node_environment(domain, options.discovery_range)
-        params = {
-            "scenario": str(scenario_file.resolve()),
-            "expected_subscribers": "2",  # kept for nodes started without graph
-        }
-        extra = {
-            "recorder": {"bag": str(bag.resolve()), "state_every": str(options.thin_state)},
-            "dynamics": {
-                "autostart": "false",
-                "rate": repr(float(options.rate)),
-                "run_name": name,
-                "consumers": ("metrics,recorder" + (",scene" if options.scene else ""))
-                if options.flow_control
-                else "''",  # YAML: an empty string
-            },
-        }
-        if options.scene:
-            extra["scene"] = {"exaggeration": repr(float(options.exaggeration))}
-        if options.skyhook_gain is not None:
-            extra["controller"] = {"gain": repr(float(options.skyhook_gain))}
-        names = [n.name for n in NODES if not n.optional or n.name in extra]
-        params["graph"] = ",".join(names)  # each publisher waits for every node that subscribes
         start = time.perf_counter()
-        nodes = [_start(n, {**params, **extra.get(n, {})}, env, run_dir, lease.fd) for n in names]
+        nodes = [_start(n, env, run_dir, lease.fd) for n in plan.nodes]
         try:
             _wait_ready(nodes, options.ready_timeout, scenario.run.controller == "lockstep", domain)
-            _named(nodes, "dynamics").process.send_signal(signal.SIGUSR1)
+            _named(nodes, watch.DYNAMICS).process.send_signal(signal.SIGUSR1)
             _watch(nodes, scenario, options)
             _wait_recorder(nodes, 30.0)
         except BaseException:
@@ -218,12 +207,11 @@ def node_environment(domain: int, discovery_range: str) -> dict[str, str]:
     return env
 
 
-def _start(name: str, params: dict[str, str], env: dict[str, str], run_dir: Path, lock_fd: int) -> NodeProcess:
-    spec = BY_NAME[name]
+def _start(spec: PlannedNode, env: dict[str, str], run_dir: Path, lock_fd: int) -> NodeProcess:
     args = [sys.executable, "-m", spec.module, "--ros-args"]
-    for key, value in params.items():
+    for key, value in spec.parameters.items():
         args += ["-p", f"{key}:={value}"]
-    log = run_dir / f"{name}.log"
+    log = run_dir / f"{spec.name}.log"
     with log.open("a") as stderr:  # append: the stdout reader adds the node's other output
         process = subprocess.Popen(
             args,
@@ -236,7 +224,7 @@ def _start(name: str, params: dict[str, str], env: dict[str, str], run_dir: Path
             start_new_session=True,  # Ctrl-C reaches the orchestrator, which stops the nodes in order
         )
     lower_priority(process.pid, spec.niceness)
-    node = NodeProcess(name, process, log)
+    node = NodeProcess(spec.name, process, log)
     node.reader = threading.Thread(target=_read_stdout, args=(node, process.stdout), daemon=True)
     node.reader.start()
     return node
@@ -294,48 +282,54 @@ def _tail(node: NodeProcess, lines: int = 12) -> str:
 
 
 def _failed(node: NodeProcess) -> str:
-    code = node.process.returncode
-    how = f"signal {-code}" if code is not None and code < 0 else f"exit status {code}"
-    tail = _tail(node)
-    text = f"node {node.name} stopped with {how}" + (f"; its log ends:\n{tail}" if tail else "")
-    return text + f"\n  (whole log: {node.log})"
+    return watch.failure(node.name, node.process.returncode, _tail(node), node.log)
+
+
+def observe(node: NodeProcess) -> watch.Observed:
+    """What the orchestrator sees of a node process now (polls it)."""
+    return watch.Observed(
+        node.name, node.process.poll(), node.ready.is_set(), node.progress, node.progress_count, node.waiting
+    )
+
+
+def _act(decision: watch.Decision, nodes: list[NodeProcess]) -> bool:
+    """Carry out a decision: True when done, False to poll again; raises RunError to fail."""
+    if isinstance(decision, watch.Done):
+        return True
+    if isinstance(decision, watch.Fail):
+        raise RunError(decision.message)
+    if isinstance(decision, watch.NodeFailed):
+        raise RunError(decision.context + _failed(_named(nodes, decision.node)))
+    if isinstance(decision, watch.RecorderLate):
+        _stop(nodes)  # the recorder closes the bag and says what it lacks
+        recorder = _named(nodes, watch.RECORDER)
+        raise RunError(watch.recorder_late(decision.timeout, _tail(recorder, 3), [_tail(n, 5) for n in nodes]))
+    return False
 
 
 def _wait_ready(nodes: list[NodeProcess], timeout: float, lockstep: bool, domain: int) -> None:
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        for node in nodes:
-            if node.process.poll() is not None:
-                raise RunError("while starting: " + _failed(node))
-        if all(n.ready.is_set() for n in nodes):
+    start = time.monotonic()
+    while True:
+        elapsed = time.monotonic() - start
+        if _act(watch.starting([observe(n) for n in nodes], elapsed, timeout, lockstep, domain), nodes):
             return
         time.sleep(0.05)
-    missing = [n.name for n in nodes if not n.ready.is_set()]
-    if lockstep and missing == ["dynamics"]:
-        raise RunError(
-            f"no controller appeared within {timeout:g} s: a lockstep run waits for one that publishes "
-            f"{CONTROL_COMMAND.path} and listens to {UNIT_KINEMATICS.path} in ROS domain {domain}; start yours "
-            "there, or use --start-skyhook GAIN, or --controller latest (or none)"
-        )
-    raise RunError(f"nodes not up after {timeout:g} s: {', '.join(missing)} (their topics did not connect)")
 
 
 def _watch(nodes: list[NodeProcess], scenario: Scenario, options: RunOptions) -> None:
-    dynamics, recorder = _named(nodes, "dynamics"), _named(nodes, "recorder")
+    dynamics = _named(nodes, watch.DYNAMICS)
     duration = scenario.run.duration
     shown = 0.0
     last = time.monotonic()
-    seen, moved = 0, time.monotonic()
-    while dynamics.process.poll() is None:
-        for node in nodes:
-            if node is not dynamics and node is not recorder and node.process.poll() is not None:
-                raise RunError(_failed(node))
-        if dynamics.progress_count != seen:
-            seen, moved = dynamics.progress_count, time.monotonic()
-        elif time.monotonic() - moved > options.stall_timeout:
-            raise RunError(_stalled(dynamics, options.stall_timeout))
-        if recorder.process.poll() is not None and recorder.process.returncode != 0:
-            raise RunError(_failed(recorder))
+    clock = watch.StallClock(0, time.monotonic())
+    while True:
+        seen = [observe(n) for n in nodes]
+        now = next(o for o in seen if o.name == watch.DYNAMICS)
+        decision = watch.running(seen, clock.still(now.progress_count, time.monotonic()), options.stall_timeout)
+        if now.returncode is not None and not options.quiet and shown:
+            print()  # the progress line ends with the run
+        if _act(decision, nodes):
+            return
         latest = dynamics.progress
         if latest is not None and not options.quiet and time.monotonic() - last > 0.5:
             shown = latest.time
@@ -346,44 +340,14 @@ def _watch(nodes: list[NodeProcess], scenario: Scenario, options: RunOptions) ->
             )
             last = time.monotonic()
         time.sleep(0.05)
-    if not options.quiet and shown:
-        print()
-    if dynamics.process.returncode != ExitCode.OK:
-        raise RunError(_failed(dynamics))
-
-
-def _stalled(dynamics: NodeProcess, timeout: float) -> str:
-    t = dynamics.progress.time if dynamics.progress is not None else 0.0
-    text = f"no progress for {timeout:g} s at simulated t = {t:g} s: a node hangs"
-    if dynamics.waiting is not None:
-        topic, step = dynamics.waiting.topic, dynamics.waiting.step
-        who = dynamics.waiting.source or (BY_PATH[topic].publisher if topic in BY_PATH else "?")
-        text += f"; the dynamics waits for {topic} of step {step} (from {who})"
-    else:
-        text += "; the dynamics itself stopped reporting"
-    return text + "; every node was stopped"
 
 
 def _wait_recorder(nodes: list[NodeProcess], timeout: float) -> None:
     """After the dynamics finished: wait until the recorder has every step and closed the
     bag, while watching the other nodes; name what the bag lacks if it does not finish."""
-    recorder = _named(nodes, "recorder")
-    deadline = time.monotonic() + timeout
-    while recorder.process.poll() is None:
-        for node in nodes:
-            if node is not recorder and node.process.poll() not in (None, ExitCode.OK):
-                raise RunError(_failed(node))
-        if time.monotonic() > deadline:
-            _stop(nodes)  # the recorder closes the bag and says what it lacks
-            said = [line for line in _tail(recorder, 3).splitlines() if "bag incomplete" in line]
-            said += [line for n in nodes for line in _tail(n, 5).splitlines() if "[ERROR]" in line or "[FATAL]" in line]
-            raise RunError(
-                f"the recorder did not finish writing the bag within {timeout:g} s after the last step"
-                + "".join(f"\n{line}" for line in said)
-            )
+    start = time.monotonic()
+    while not _act(watch.finishing([observe(n) for n in nodes], time.monotonic() - start, timeout), nodes):
         time.sleep(0.05)
-    if recorder.process.returncode != ExitCode.OK:
-        raise RunError(_failed(recorder))
 
 
 def _stop(nodes: list[NodeProcess]) -> None:

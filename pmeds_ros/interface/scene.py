@@ -32,11 +32,6 @@ class Box:
     size: FloatArray  # (3,)
 
 
-def body_points(names: list[str]) -> list[str]:
-    """The car-body measuring points among a vehicle's (names starting with 'body')."""
-    return [n for n in names if n.startswith("body")]
-
-
 def quaternion(roll: float, pitch: float, yaw: float) -> FloatArray:
     """Unit quaternion (x, y, z, w) of the rotation yaw about z, then pitch about y, then
     roll about x (REP 103's fixed-axis roll-pitch-yaw), angles in rad."""

@@ -30,6 +30,7 @@ class Qos:
 
 
 DATA = Qos("volatile", DATA_DEPTH)
+Sequence = Literal["block", "step", "rows"]
 
 
 @dataclass(frozen=True)
@@ -44,6 +45,11 @@ class Topic:
     # the rig's nodes that subscribe: a publisher waits for all of them (those in the run)
     # before it may publish, or its first messages could miss one (volatile topics keep none)
     subscribers: tuple[str, ...] = ()
+    # how its messages cover the run's steps, checked by the recorder (continuity): "block"
+    # one message per coupling block stamped with its first step, "step" one per step
+    # stamped with it, "rows" messages with `step` and `rows` fields whose last row is the
+    # next message's first; None: not checked
+    sequence: Sequence | None = None
 
     @property
     def path(self) -> str:
@@ -59,6 +65,7 @@ CLOCK = Topic(
     "dynamics",
     "simulated time of the block's first step",
     subscribers=("track", "metrics", "recorder"),
+    sequence="block",
 )
 UNIT_KINEMATICS = Topic(
     "unit_kinematics",
@@ -69,6 +76,7 @@ UNIT_KINEMATICS = Topic(
     "per unit: height above the smooth track (m), vertical velocity (m/s), lateral (m, m/s), "
     "velocity relative to the damping plates (m/s)",
     subscribers=("forces", "recorder"),
+    sequence="block",
 )
 TRACK_EXCITATION = Topic(
     "track_excitation",
@@ -78,6 +86,7 @@ TRACK_EXCITATION = Topic(
     "track",
     "rows of consecutive steps x units: vertical irregularity (m, + up) and its rate (m/s), lateral (m, m/s)",
     subscribers=("forces", "dynamics", "recorder"),
+    sequence="rows",
 )
 MAGNET_FORCES = Topic(
     "magnet_forces",
@@ -88,6 +97,7 @@ MAGNET_FORCES = Topic(
     "per unit: gap (m), lift (N) and d/dgap (N/m), drag, lateral force and damping (N s/m), "
     "end-plate damping force (N) and its slope (N s/m)",
     subscribers=("dynamics", "recorder"),
+    sequence="block",
 )
 VEHICLE_STATE = Topic(
     "vehicle_state",
@@ -98,6 +108,7 @@ VEHICLE_STATE = Topic(
     "rows = the block's steps: generalised coordinates from trim (m or rad), velocities, accelerations, "
     "every unit's gap (m)",
     subscribers=("metrics", "recorder"),
+    sequence="block",
 )
 CONTROL_COMMAND = Topic(
     "control_command",
@@ -160,7 +171,18 @@ def accel_topic(point: str) -> Topic:
         "scene",
         f"linear acceleration of measuring point {point} in world (m/s^2; y lateral, z vertical, x 0)",
         subscribers=("recorder",),
+        sequence="step",
     )
+
+
+def body_points(names: list[str]) -> list[str]:
+    """The car-body measuring points among a vehicle's (names starting with 'body')."""
+    return [n for n in names if n.startswith("body")]
+
+
+def accel_topics(measuring_points: list[str]) -> tuple[Topic, ...]:
+    """The scene's per-point topics of a vehicle with these measuring points."""
+    return tuple(accel_topic(p) for p in body_points(measuring_points))
 
 
 CONSUMER_PROGRESS = Topic(
@@ -195,5 +217,5 @@ TOPICS: tuple[Topic, ...] = (
 )
 RECORDED = tuple(t for t in TOPICS if t.recorded)
 BY_PATH = {t.path: t for t in TOPICS}
-# topics with one message per coupling step, stamped with that step
-PER_BLOCK = (CLOCK, UNIT_KINEMATICS, MAGNET_FORCES, VEHICLE_STATE)
+# topics with one message per coupling block, stamped with its first step
+PER_BLOCK = tuple(t for t in TOPICS if t.sequence == "block")

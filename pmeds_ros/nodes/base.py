@@ -24,6 +24,7 @@ from rclpy.subscription import Subscription
 from rclpy.timer import Timer
 
 from pmeds_ros.interface.exit_codes import ExitCode
+from pmeds_ros.interface.plan import read_plan
 from pmeds_ros.interface.status import Ready, report
 from pmeds_ros.interface.topics import CONSUMER_PROGRESS, FRAME, NAMESPACE, PROGRESS_BLOCKS, Qos, Topic
 
@@ -63,9 +64,11 @@ def connected(publishers: Sequence[tuple[Publisher, int]], subscriptions: Sequen
 
 class RigNode(Node):
     """A node of the rig, in the rig's namespace (topics.NAMESPACE), with the common read-only
-    parameters `scenario` (the resolved scenario YAML it runs), `graph` (the run's nodes:
-    each publisher waits until every one of them that subscribes to its topic, by the topic
-    table, is matched) and `expected_subscribers` (the minimum without `graph`)."""
+    parameters `scenario` (the resolved scenario YAML it runs), `run_plan` (the run plan
+    YAML, `interface.plan`: each publisher waits until every node the plan names as a
+    subscriber of its topic is matched), `graph` (the run's nodes: without a plan, each
+    publisher waits for those of them that subscribe to its topic by the topic table) and
+    `expected_subscribers` (the minimum without either)."""
 
     def __init__(self, name: str, *, use_sim_time: bool = False) -> None:
         overrides = [Parameter("use_sim_time", value=True)] if use_sim_time else []
@@ -77,6 +80,8 @@ class RigNode(Node):
         )
         graph = str(self.parameter("graph", "", "the run's nodes, comma-separated (see interface.topics)"))
         self.graph = tuple(n for n in graph.split(",") if n)
+        plan = str(self.parameter("run_plan", "", "the run plan YAML (interface.plan): the run's nodes and topics"))
+        self.plan = read_plan(plan) if plan else None
         self.topic_of: dict[Publisher, Topic] = {}
 
     # ---- the contract with runtime.run_node -----------------------------------------------
@@ -127,6 +132,9 @@ class RigNode(Node):
         the run that subscribes to its topic. A volatile topic keeps nothing for a reader
         the writer has not matched yet, so publishing sooner could lose its first messages
         (seen: the recorder missed the first track messages of a run)."""
+        planned = self.plan.topic(self.topic_of[pub].name) if self.plan is not None else None
+        if planned is not None:
+            return len(planned.subscribers)
         if self.graph:
             return sum(1 for n in self.topic_of[pub].subscribers if n in self.graph)
         return self.expected_subscribers

@@ -1,14 +1,17 @@
-"""Bag recorder node: writes every recorded topic of the table (interface.topics) to a
-rosbag2 bag (MCAP storage, metadata version 9) with rosbags, as serialised bytes straight
-from DDS. Each topic's metadata holds the QoS its publisher offers (`bagio.offered_qos`, so
-that `ros2 bag play` keeps the transient-local topics transient local), its type
-description hash (RIHS01) and `ros_distro: jazzy`.
+"""Bag recorder node: writes every recorded topic of the run to a rosbag2 bag (MCAP
+storage, metadata version 9) with rosbags, as serialised bytes straight from DDS. The
+run's topics are the run plan's (`interface.plan`, parameter `run_plan`); without a plan,
+the recorded topics of the rig's own nodes (interface.topics). Each topic's metadata holds
+the QoS its publisher offers (`bagio.offered_qos`, so that `ros2 bag play` keeps the
+transient-local topics transient local), its type description hash (RIHS01) and
+`ros_distro: jazzy`.
 
 Log times are the messages' simulated-time stamps, so reruns give identical bags. Topics
-are recorded under their resolved names (remapping applies). Every per-block topic and the
-track excitation are checked for step continuity as they arrive; the recorder reports its
-progress (flow control) and stops by itself once it has the last step of each, the final
-metrics and the DONE status. The bag's metadata says whether it is complete
+are recorded under their resolved names (remapping applies). Every topic with a
+`sequence` (one message per block, one per step, or rows like the track excitation) is
+checked for step continuity as it arrives; the recorder reports its progress (flow
+control) and stops by itself once it has the last step of each, the final metrics and
+the DONE status. The bag's metadata says whether it is complete
 (custom_data `pmeds_ros.complete`, with `pmeds_ros.problem` when not): a gap, a missing
 step or an interrupt leaves it marked incomplete. On SIGINT or SIGTERM the recorder closes
 the bag, which stays readable. With `state_every` N > 1 only the first vehicle_state block
@@ -25,7 +28,7 @@ from pathlib import Path
 from typing import Any
 
 import yaml
-from pmeds_msgs.msg import RideMetrics, RunStatus, TrackExcitation
+from pmeds_msgs.msg import RideMetrics, RunStatus
 from rclpy.serialization import deserialize_message
 from rosbags.rosbag2 import StoragePlugin, Writer
 
@@ -42,26 +45,20 @@ from pmeds_ros.bagio import (
 from pmeds_ros.config import validate
 from pmeds_ros.interface.continuity import DataLossError, StepSequence
 from pmeds_ros.interface.exit_codes import ExitCode
-from pmeds_ros.interface.scene import body_points
 from pmeds_ros.interface.topics import (
     CONTROL_COMMAND,
-    MARKERS,
-    PER_BLOCK,
     RECORDED,
     RIDE_METRICS,
     RUN_CONFIG,
     RUN_STATUS,
-    TRACK_EXCITATION,
     VEHICLE_STATE,
     Topic,
-    accel_topic,
 )
-from pmeds_ros.nodes.base import ProgressReporter, RigNode
-from pmeds_ros.nodes.context import load_context
+from pmeds_ros.nodes.base import ProgressReporter, RigNode, message_class
 from pmeds_ros.nodes.runtime import run_node
 from pmeds_ros.physics.scenario import Scenario
 
-OPTIONAL = (CONTROL_COMMAND,)  # recorded when someone publishes it
+OPTIONAL = (CONTROL_COMMAND,)  # without a run plan: recorded when someone publishes it
 
 
 class RecorderNode(RigNode):
@@ -80,29 +77,33 @@ class RecorderNode(RigNode):
         self.writer = Writer(bag, version=9, storage_plugin=StoragePlugin.MCAP)
         self.writer.open()
         self.connections: dict[Topic, Any] = {}
-        recorded = [t for t in RECORDED if t.publisher != "scene"]
-        self.accel: dict[Topic, StepSequence] = {}  # the scene's per-step topics, checked for continuity
-        if "scene" in self.graph:
-            points = body_points(list(load_context(self.get_name(), self.scenario_path).vehicle.measuring_points))
-            self.accel = {accel_topic(p): StepSequence(accel_topic(p).path) for p in points}
-            recorded += [MARKERS, *self.accel]
-        self.recorded = tuple(recorded)
+        if self.plan is not None:  # the run's recorded topics; those of its nodes must connect
+            self.recorded = self.plan.recorded
+            required = [t for t in self.recorded if t.publisher in self.plan.names]
+        else:  # started without a plan: the topics of the rig's own nodes
+            self.recorded = tuple(t for t in RECORDED if t.publisher != "scene")
+            required = [t for t in self.recorded if t not in OPTIONAL]
+        self.named = {t.name: t for t in self.recorded}
         self.stamp_at = {t: stamp_offset(store, t.type) for t in self.recorded}  # None: run_config
+        subscriptions = {}
         for topic in self.recorded:
-            sub = self.subscribe(topic, self.writer_for(topic), raw=True)
+            subscriptions[topic] = sub = self.subscribe(topic, self.writer_for(topic), raw=True)
             self.connections[topic] = self.writer.add_connection(
                 sub.topic_name, topic.type, typestore=store, offered_qos_profiles=[offered_qos(topic)]
             )
-        self.blocks = {t: StepSequence(t.path) for t in PER_BLOCK}  # one message per block, stamped with its step
-        self.track = StepSequence(TRACK_EXCITATION.path)  # rows share the boundary step with the next message
+        # continuity (topics.Topic.sequence): one message per block, stamped with its first
+        # step; one per step; rows that share the boundary step with the next message
+        self.blocks = {t: StepSequence(t.path) for t in self.recorded if t.sequence == "block"}
+        self.steps = {t: StepSequence(t.path) for t in self.recorded if t.sequence == "step"}
+        self.rows = {t: StepSequence(t.path) for t in self.recorded if t.sequence == "rows"}
+        self.row_type = {t: message_class(t.type) for t in self.rows}
         self.progress = ProgressReporter(self, self.coupling, self.n_steps, self.h_ns)
         self.final_metrics = self.done_status = False
         self.problem: str | None = None
         self.lost = False  # the problem is lost data (not an interrupt)
         self.configs = 0  # run_config messages: one per run
         self.count = 0
-        required = [s for s, t in zip(self.data, self.recorded, strict=True) if t not in OPTIONAL]
-        self.ready_when_connected([], required)
+        self.ready_when_connected([], [subscriptions[t] for t in required])
 
     def writer_for(self, topic: Topic) -> Callable[[bytes], None]:
         def write(data: bytes) -> None:
@@ -115,25 +116,25 @@ class RecorderNode(RigNode):
             return
         offset = self.stamp_at[topic]
         stamp = 0 if offset is None else stamp_ns(data, offset)
-        if topic is not VEHICLE_STATE or (stamp // self.h_ns // self.coupling) % self.state_every == 0:
+        if topic.name != VEHICLE_STATE.name or (stamp // self.h_ns // self.coupling) % self.state_every == 0:
             self.writer.write(self.connections[topic], stamp, data)
             self.count += 1
         try:
-            if topic is RUN_CONFIG:
+            if topic.name == RUN_CONFIG.name:
                 self.configs += 1
                 if self.configs > 1:
                     self.refuse("a second run_config arrived")
             elif topic in self.blocks:
                 self.blocks[topic].add(round(stamp / self.h_ns), self.coupling)
                 self.progress.processed(self.recorded_up_to())
-            elif topic in self.accel:
-                self.accel[topic].add(round(stamp / self.h_ns), 1)
-            elif topic is TRACK_EXCITATION:
-                track = deserialize_message(data, TrackExcitation)
-                self.track.add(int(track.step), int(track.rows) - 1)
-            elif topic is RIDE_METRICS:
+            elif topic in self.steps:
+                self.steps[topic].add(round(stamp / self.h_ns), 1)
+            elif topic in self.rows:
+                message = deserialize_message(data, self.row_type[topic])
+                self.rows[topic].add(int(message.step), int(message.rows) - 1)
+            elif topic.name == RIDE_METRICS.name:
                 self.final_metrics |= bool(deserialize_message(data, RideMetrics).final)
-            elif topic is RUN_STATUS:
+            elif topic.name == RUN_STATUS.name:
                 self.done_status |= deserialize_message(data, RunStatus).state in (RunStatus.DONE, RunStatus.FAILED)
         except DataLossError as exc:
             self.problem, self.lost = str(exc), True
@@ -141,7 +142,7 @@ class RecorderNode(RigNode):
 
     def report_ready(self) -> None:
         """Ready, unless another run publishes in this domain: its messages would mix into the bag."""
-        others = self.count_publishers(self.connections[RUN_CONFIG].topic) - 1
+        others = self.count_publishers(self.connections[self.named[RUN_CONFIG.name]].topic) - 1
         if others > 0:
             self.refuse(f"{others} other publisher(s) of it")
             return
@@ -149,7 +150,7 @@ class RecorderNode(RigNode):
 
     def refuse(self, seen: str) -> None:
         """Another run publishes in this domain (its dynamics' run_config): record nothing more."""
-        topic = self.connections[RUN_CONFIG].topic
+        topic = self.connections[self.named[RUN_CONFIG.name]].topic
         self.problem, self.lost = f"another run publishes {topic} in this ROS domain ({seen})", True
         self.get_logger().fatal(f"refusing to record: {self.problem}")
 
@@ -158,18 +159,18 @@ class RecorderNode(RigNode):
         return min(s.next for s in self.blocks.values()) - 1
 
     def complete(self) -> bool:
-        """Every per-block topic has its last step, the track covers it, and the final
-        metrics and the run's end status are in."""
+        """Every per-block and per-step topic has its last step, the rows cover it, and the
+        final metrics and the run's end status are in."""
         last = all(s.next == self.n_steps + self.coupling for s in self.blocks.values())
-        last = last and all(s.next == self.n_steps + 1 for s in self.accel.values())
-        return last and self.track.next == self.n_steps and self.final_metrics and self.done_status
+        last = last and all(s.next == self.n_steps + 1 for s in self.steps.values())
+        last = last and all(s.next == self.n_steps for s in self.rows.values())
+        return last and self.final_metrics and self.done_status
 
     def lacking(self) -> str:
         """What the bag still lacks, in words."""
         lacks = [f"{t.path} after step {s.next - 1}" for t, s in self.blocks.items() if s.next <= self.n_steps]
-        lacks += [f"{t.path} after step {s.next - 1}" for t, s in self.accel.items() if s.next <= self.n_steps]
-        if self.track.next < self.n_steps:
-            lacks.append(f"{TRACK_EXCITATION.path} after step {self.track.next}")
+        lacks += [f"{t.path} after step {s.next - 1}" for t, s in self.steps.items() if s.next <= self.n_steps]
+        lacks += [f"{t.path} after step {s.next}" for t, s in self.rows.items() if s.next < self.n_steps]
         if not self.final_metrics:
             lacks.append(f"final {RIDE_METRICS.path}")
         if not self.done_status:

@@ -21,8 +21,8 @@ from visualization_msgs.msg import Marker, MarkerArray
 from pmeds_ros.interface.continuity import DataLossError, StepSequence
 from pmeds_ros.interface.convert import values
 from pmeds_ros.interface.exit_codes import ExitCode
-from pmeds_ros.interface.scene import Box, body_points, scene_boxes
-from pmeds_ros.interface.topics import FRAME, MARKERS, VEHICLE_STATE, accel_topic
+from pmeds_ros.interface.scene import Box, scene_boxes
+from pmeds_ros.interface.topics import FRAME, MARKERS, VEHICLE_STATE, accel_topic, body_points
 from pmeds_ros.nodes.base import ProgressReporter, RigNode, stamp
 from pmeds_ros.nodes.context import load_context
 from pmeds_ros.nodes.runtime import run_node
