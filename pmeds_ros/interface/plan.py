@@ -125,7 +125,9 @@ def plan_run(specs: Sequence[NodeSpec], options: Options, places: RunPlaces, fac
     """The plan of a run of the table `specs` (start order) with these options."""
     run = [s for s in specs if started(s, options)]
     names = [s.name for s in run]
-    flow_controlled = tuple(s.name for s in run if s.flow_controlled)
+    # the recorder last: it consumes the others' output too (ride_metrics), so of consumers
+    # equally far behind, the dynamics names another one as the one it waits for
+    flow_controlled = tuple(sorted((s.name for s in run if s.flow_controlled), key=lambda n: n == "recorder"))
     consumers = flow_controlled if options.flow_control else ()
     published = [t for s in run for t in s.topics(facts)]
     if flow_controlled:
