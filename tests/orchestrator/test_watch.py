@@ -19,8 +19,8 @@ from pmeds_ros.watch import (
     finishing,
     recorder_late,
     running,
-    starting,
     stalled,
+    starting,
 )
 
 NAMES = ("recorder", "metrics", "track", "forces", "dynamics")
