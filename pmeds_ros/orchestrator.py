@@ -34,7 +34,7 @@ from pmeds_ros.nodes.supervision import PARENT_ENV
 from pmeds_ros.physics.electromagnetics.force_tables import load_tables
 from pmeds_ros.physics.ride.metrics import METRIC_FIELDS, PEAK_LIMIT, RMS_LIMIT, grade
 from pmeds_ros.physics.scenario import Scenario
-from pmeds_ros.physics.simulation.monolithic import build_vehicle
+from pmeds_ros.physics.simulation.block_step import build_vehicle
 from pmeds_ros.preflight import RunPlace, check_run
 
 DOMAIN_RANGE = range(1, 102)  # ROS 2 domain IDs that map to valid ports on Linux

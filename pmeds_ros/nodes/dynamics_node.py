@@ -188,8 +188,9 @@ class DynamicsNode(RigNode):
         so that it cannot miss the first step."""
         if self.lockstep.controller != "lockstep":
             return True
-        listeners = max(self.pub_kin.get_subscription_count(), self.pub_state.get_subscription_count())
-        return bool(listeners >= self.subscribers_needed(self.pub_kin) + 1)
+        return any(
+            pub.get_subscription_count() >= self.subscribers_needed(pub) + 1 for pub in (self.pub_kin, self.pub_state)
+        )  # each against its own rig subscribers: the scene listens to vehicle_state, not to the kinematics
 
     def consumers_connected(self) -> bool:
         """Flow control: every consumer's progress reports can reach this node."""

@@ -249,10 +249,13 @@ def test_bad_runs_stop_before_any_node_with_one_line(tmp_path: Path, args: list[
     assert not bags.exists() or list(bags.iterdir()) == []  # no bag, no run folder: no node was started
 
 
-def test_a_lockstep_run_without_controller_says_so(tmp_path: Path) -> None:
+@pytest.mark.parametrize("extra", [(), ("--scene",)], ids=["rig", "with scene"])
+def test_a_lockstep_run_without_controller_says_so(tmp_path: Path, extra: tuple[str, ...]) -> None:
+    """With the scene node too, which listens to vehicle_state: it is not taken for a controller."""
     result = cli(
-        "run", *UNIT_SHORT, "--controller", "lockstep", "--ready-timeout", "40", "--bag-dir", str(tmp_path), "--quiet"
-    )  # 40 s: time for the rig's own nodes to come up on a loaded machine
+        "run", *UNIT_SHORT, "--controller", "lockstep", "--ready-timeout", "40", "--bag-dir", str(tmp_path), "--quiet",
+        *extra,
+    )  # 40 s: time for the rig's own nodes to come up on a loaded machine  # fmt: skip
     assert result.returncode == 1
     assert "no controller appeared within 40 s: a lockstep run waits for one that publishes" in result.stdout
 
