@@ -31,7 +31,6 @@ from pmeds_ros.interface.nodes import BY_NAME, NODES
 from pmeds_ros.interface.topics import BY_PATH, CONTROL_COMMAND, UNIT_KINEMATICS, VEHICLE_STATE
 from pmeds_ros.nodes.supervision import PARENT_ENV
 from pmeds_ros.physics.electromagnetics.force_tables import load_tables
-from pmeds_ros.physics.ride.metrics import METRIC_FIELDS, PEAK_LIMIT, RMS_LIMIT, grade
 from pmeds_ros.physics.scenario import Scenario
 from pmeds_ros.preflight import RunPlace, check_run
 
@@ -399,41 +398,3 @@ def _stop(nodes: list[NodeProcess]) -> None:
         except subprocess.TimeoutExpired:
             node.process.kill()
             node.process.wait()
-
-
-SUMMARY_UNITS = ("b1_fl", "b4_fl", "b8_fl")  # magnet units shown one by one (all are in the bag)
-
-
-def summary(report: RunReport) -> str:
-    """The ride summary as text: every point of a small rig; for the car the body points,
-    bogies 1, 4 and 8, three magnet units and the worst of all units."""
-    metrics = report.metrics
-    units = [name for name in metrics if name.startswith("b") and name[1].isdigit()]
-    shown = sorted(
-        (name for name in metrics if name not in units and not _hidden_bogie(name)),
-        key=lambda name: name.startswith("bogie"),  # car body first (stable: front, centre, rear)
-    )
-    rows = [(name, metrics[name]) for name in shown] + [(u, metrics[u]) for u in SUMMARY_UNITS if u in metrics]
-    if units:
-        worst = {key: max(metrics[u][key] for u in units) for key in METRIC_FIELDS}
-        rows.append((f"units (max of {len(units)})", worst))
-    head = (
-        f"{'location':<18} {'W vert':>6} {'grade':<13} {'RMS z':>7} {'peak z':>7} {'disp z mm':>9} "
-        f"{'Wb rms':>7} {'W lat':>6} {'RMS y':>7}"
-    )
-    lines = [head]
-    for name, m in rows:
-        w = m["sperling_vertical"]
-        lines.append(
-            f"{name:<18} {w:6.3f} {grade(w):<13} {m['rms_vertical_acceleration']:7.4f} "
-            f"{m['peak_vertical_acceleration']:7.3f} {m['max_vertical_displacement'] * 1e3:9.3f} "
-            f"{m['weighted_rms_vertical']:7.4f} {m['sperling_lateral']:6.3f} {m['rms_lateral_acceleration']:7.4f}"
-        )
-    lines.append(
-        f"(accelerations in m/s^2; car-body limits, seed Sec. 4.3: peak < {PEAK_LIMIT} m/s^2, RMS < {RMS_LIMIT} m/s^2)"
-    )
-    return "\n".join(lines)
-
-
-def _hidden_bogie(name: str) -> bool:
-    return name.startswith("bogie") and name not in ("bogie1", "bogie4", "bogie8")

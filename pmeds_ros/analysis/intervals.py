@@ -19,11 +19,12 @@ from typing import Any
 import numpy as np
 from scipy import stats
 
+from pmeds_ros.analysis.point_rows import ROLE_COLUMNS, body_centre, locations, shown_bogies
 from pmeds_ros.physics.ride.metrics import METRIC_FIELDS, PEAK_LIMIT, RMS_LIMIT
+from pmeds_ros.physics.vehicles.vehicle import Part
 
 Rows = Sequence[dict[str, Any]]
 CONFIDENCE = 0.95
-BODY = "body_centre"
 
 
 def half_width(values: Sequence[float]) -> float:
@@ -42,7 +43,9 @@ def case_means(rows: Rows) -> list[dict[str, Any]]:
         groups[(r["speed"], r["load"], r["design"], r["location"])].append(r)
     out = []
     for (speed, load, design, location), members in groups.items():
-        row: dict[str, Any] = {"speed": speed, "load": load, "design": design, "location": location, "n": len(members)}
+        row: dict[str, Any] = {"speed": speed, "load": load, "design": design, "location": location}
+        row |= {k: members[0][k] for k in ROLE_COLUMNS if k in members[0]}
+        row["n"] = len(members)
         for name in METRIC_FIELDS:
             values = [float(m[name]) for m in members]
             row[name] = float(np.mean(values))
@@ -177,25 +180,35 @@ def interval_claims(rows: Rows, load: str) -> list[str]:
     `report.seed_comparison`) tested against the 95 % intervals over the seeds, from the
     per-seed rows; comparisons of designs are paired, trends are slopes over speed."""
     c = _Claims(rows, load)
-    c.below("Fig. 21: damped car body W < 2.5 at every speed", [BODY], "sperling_vertical", 2.5)
-    c.level("Fig. 21: damped car body RMS about 0.02 m/s^2", BODY, "rms_vertical_acceleration", 0.02)
-    c.trend("Fig. 21: the original's peak acceleration grows with speed", BODY, "peak_vertical_acceleration", +1,
+    body = body_centre(rows)
+    bogies = shown_bogies(rows)
+    c.below("Fig. 21: damped car body W < 2.5 at every speed", [body], "sperling_vertical", 2.5)
+    c.level("Fig. 21: damped car body RMS about 0.02 m/s^2", body, "rms_vertical_acceleration", 0.02)
+    c.trend("Fig. 21: the original's peak acceleration grows with speed", body, "peak_vertical_acceleration", +1,
             design="undamped")  # fmt: skip
-    c.lower("Fig. 21: the damped car body rides better than the original (W)", BODY, "sperling_vertical",
+    c.lower("Fig. 21: the damped car body rides better than the original (W)", body, "sperling_vertical",
             {"design": "damped", "load": load}, {"design": "undamped", "load": load})  # fmt: skip
-    for bogie in ("bogie1", "bogie4", "bogie8"):
+    for bogie in bogies:
         c.lower(f"Fig. 22: the plates lower {bogie}'s RMS", bogie, "rms_vertical_acceleration",
                 {"design": "damped", "load": load}, {"design": "undamped", "load": load})  # fmt: skip
-    c.trend("Fig. 22: bogie RMS grows with speed (bogie8)", "bogie8", "rms_vertical_acceleration", +1, design="damped")
-    c.below("Fig. 23: bogie displacement < 2.5 mm (bogie1, mm)", ["bogie1"], "max_vertical_displacement", 2.5, 1e3)
-    c.trend("Fig. 23: bogie displacement falls with speed", "bogie1", "max_vertical_displacement", -1, design="damped")
+    c.trend(
+        f"Fig. 22: bogie RMS grows with speed ({bogies[-1]})",
+        bogies[-1],
+        "rms_vertical_acceleration",
+        +1,
+        design="damped",
+    )
+    c.below(
+        f"Fig. 23: bogie displacement < 2.5 mm ({bogies[0]}, mm)", [bogies[0]], "max_vertical_displacement", 2.5, 1e3
+    )
+    c.trend("Fig. 23: bogie displacement falls with speed", bogies[0], "max_vertical_displacement", -1, design="damped")
     for heavier, lighter in (("overload", "rated"), ("rated", "empty")):
-        c.lower(f"Fig. 24: more payload, lower car body W ({heavier} against {lighter})", BODY, "sperling_vertical",
+        c.lower(f"Fig. 24: more payload, lower car body W ({heavier} against {lighter})", body, "sperling_vertical",
                 {"design": "damped", "load": heavier}, {"design": "damped", "load": lighter})  # fmt: skip
-        c.lower(f"Fig. 25: less mass, lower bogie RMS ({lighter} against {heavier})", "bogie1",
+        c.lower(f"Fig. 25: less mass, lower bogie RMS ({lighter} against {heavier})", bogies[0],
                 "rms_vertical_acceleration", {"design": "damped", "load": lighter},
                 {"design": "damped", "load": heavier})  # fmt: skip
-    body_points = sorted({r["location"] for r in rows if str(r["location"]).startswith("body_")})
+    body_points = sorted(locations(rows, Part.CAR_BODY))
     c.below(f"Sec. 4.3: car-body peak < {PEAK_LIMIT} m/s^2 (every point)", body_points, "peak_vertical_acceleration",
             PEAK_LIMIT)  # fmt: skip
     c.below(f"Sec. 4.3: car-body RMS < {RMS_LIMIT} m/s^2 (every point)", body_points, "rms_vertical_acceleration",

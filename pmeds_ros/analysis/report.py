@@ -11,13 +11,15 @@ from typing import Any, get_args
 import numpy as np
 
 from pmeds_ros.analysis.intervals import interval_claims
+from pmeds_ros.analysis.point_rows import body_centre, body_rear, first_unit, locations, shown_bogies
 from pmeds_ros.analysis.sweep import Load, SweepSpec
-from pmeds_ros.analysis.sweep_figures import BODY, main_load, series
+from pmeds_ros.analysis.sweep_figures import main_load, series
 from pmeds_ros.analysis.tables import markdown_table
 from pmeds_ros.physics.ride.metrics import PEAK_LIMIT, RMS_LIMIT, grade
 from pmeds_ros.physics.scenario import Scenario
 from pmeds_ros.physics.track.irregularity import TrackSpec
 from pmeds_ros.physics.vehicles.car import CarSpec
+from pmeds_ros.physics.vehicles.vehicle import Part
 
 Rows = Sequence[dict[str, Any]]
 LOADS: tuple[str, ...] = get_args(Load)
@@ -65,6 +67,7 @@ def seed_comparison(rows: Rows, track: TrackSpec) -> list[str]:
     sweep's, with the ratio where the seed gives a number, and why they differ (a
     Markdown table)."""
     load = main_load(rows)
+    body, rear, bogies = body_centre(rows), body_rear(rows), shown_bogies(rows)
     excitation = (
         f"the excitation: {track.vertical} x {track.scale:g} (`track.scale`, fitted once to the single unit's "
         "Fig. 17 body peak); the seed's Fig. 20c profile is not given"
@@ -78,9 +81,9 @@ def seed_comparison(rows: Rows, track: TrackSpec) -> list[str]:
             {"seed": claim, "seed's value": seed, "rig": rig, "rig / seed": ratio, "verdict": verdict, "why": why}
         )
 
-    _, w_damped = series(rows, BODY, "sperling_vertical", design="damped", load=load)
-    _, w_orig = series(rows, BODY, "sperling_vertical", design="undamped", load=load)
-    _, w_rear = series(rows, "body_rear", "sperling_vertical", design="damped", load=load)
+    _, w_damped = series(rows, body, "sperling_vertical", design="damped", load=load)
+    _, w_orig = series(rows, body, "sperling_vertical", design="undamped", load=load)
+    _, w_rear = series(rows, rear, "sperling_vertical", design="damped", load=load)
     ok = bool(w_damped.size) and bool(w_damped.max() < 2.5)
     add(
         f"Fig. 21: damped car body W < 2.5 at every speed ({load})",
@@ -90,7 +93,7 @@ def seed_comparison(rows: Rows, track: TrackSpec) -> list[str]:
         _holds(ok if w_damped.size else None),
         "" if ok else excitation,
     )
-    _, rms_damped = series(rows, BODY, "rms_vertical_acceleration", design="damped", load=load)
+    _, rms_damped = series(rows, body, "rms_vertical_acceleration", design="damped", load=load)
     add(
         "Fig. 21: damped car body RMS",
         "0.02 m/s^2",
@@ -99,7 +102,7 @@ def seed_comparison(rows: Rows, track: TrackSpec) -> list[str]:
         "level",
         excitation,
     )
-    _, peak_orig = series(rows, BODY, "peak_vertical_acceleration", design="undamped", load=load)
+    _, peak_orig = series(rows, body, "peak_vertical_acceleration", design="undamped", load=load)
     add(
         "Fig. 21: the original's peak acceleration grows with speed",
         "trend",
@@ -121,7 +124,7 @@ def seed_comparison(rows: Rows, track: TrackSpec) -> list[str]:
             else "the plates damp the units' own mode (about 28 Hz), which the soft secondary suspension keeps "
             "from the car body",
         )
-    for bogie in ("bogie1", "bogie4", "bogie8"):
+    for bogie in bogies:
         v, d = series(rows, bogie, "rms_vertical_acceleration", design="damped", load=load)
         _, u = series(rows, bogie, "rms_vertical_acceleration", design="undamped", load=load)
         if d.size and u.size == d.size:
@@ -133,19 +136,19 @@ def seed_comparison(rows: Rows, track: TrackSpec) -> list[str]:
                 "",
                 _holds(bool(np.all(change < 0))),
             )
-    _, b8 = series(rows, "bogie8", "rms_vertical_acceleration", design="damped", load=load)
+    _, b8 = series(rows, bogies[-1], "rms_vertical_acceleration", design="damped", load=load)
     add(
         "Fig. 22: bogie RMS grows with speed",
         "trend",
-        f"bogie8 {_range(b8)} m/s^2",
+        f"{bogies[-1]} {_range(b8)} m/s^2",
         "",
         _holds(_rising(b8) if b8.size >= 2 else None),
     )
-    _, disp = series(rows, "bogie1", "max_vertical_displacement", design="damped", load=load)
+    _, disp = series(rows, bogies[0], "max_vertical_displacement", design="damped", load=load)
     add(
         "Fig. 23: bogie displacement",
         "< 2.5 mm",
-        f"bogie1 {_range(disp * 1e3)} mm",
+        f"{bogies[0]} {_range(disp * 1e3)} mm",
         _ratio(disp, 0.0025),
         _holds(bool(disp.max() < 0.0025) if disp.size else None),
         "" if disp.size and disp.max() < 0.0025 else excitation,
@@ -153,11 +156,11 @@ def seed_comparison(rows: Rows, track: TrackSpec) -> list[str]:
     add(
         "Fig. 23: bogie displacement falls with speed",
         "trend",
-        f"bogie1 {_range(disp * 1e3)} mm over speed",
+        f"{bogies[0]} {_range(disp * 1e3)} mm over speed",
         "",
         _holds(_falling(disp) if disp.size >= 2 else None),
     )
-    per = _by_load(rows, BODY, "sperling_vertical", "damped")
+    per = _by_load(rows, body, "sperling_vertical", "damped")
     add(
         "Fig. 24: more payload, lower car body W",
         "trend",
@@ -165,7 +168,7 @@ def seed_comparison(rows: Rows, track: TrackSpec) -> list[str]:
         "",
         _holds(_ordered(per, ("overload", "rated", "empty"))),
     )
-    per = _by_load(rows, "bogie1", "rms_vertical_acceleration", "damped")
+    per = _by_load(rows, bogies[0], "rms_vertical_acceleration", "damped")
     add(
         "Fig. 25: less mass, lower bogie RMS",
         "trend",
@@ -173,8 +176,9 @@ def seed_comparison(rows: Rows, track: TrackSpec) -> list[str]:
         "",
         _holds(_ordered(per, ("empty", "rated", "overload"))),
     )
-    peaks = np.array([r["peak_vertical_acceleration"] for r in rows if r["location"].startswith("body_")])
-    rmss = np.array([r["rms_vertical_acceleration"] for r in rows if r["location"].startswith("body_")])
+    car_body = set(locations(rows, Part.CAR_BODY))
+    peaks = np.array([r["peak_vertical_acceleration"] for r in rows if r["location"] in car_body])
+    rmss = np.array([r["rms_vertical_acceleration"] for r in rows if r["location"] in car_body])
     if peaks.size:
         ok = bool(peaks.max() < PEAK_LIMIT and rmss.max() < RMS_LIMIT)
         add(
@@ -190,14 +194,14 @@ def seed_comparison(rows: Rows, track: TrackSpec) -> list[str]:
 def results_table(rows: Rows) -> str:
     load = main_load(rows)
     by = {(r["speed"], r["design"], r["location"]): r for r in rows if r["load"] == load}
+    body_point, bogies = body_centre(rows), shown_bogies(rows)
     nan = {
         name: float("nan") for name in ("sperling_vertical", "rms_vertical_acceleration", "max_vertical_displacement")
     }
     table = []
-    for speed, design in sorted({(v, d) for v, d, location in by if location == BODY}):
-        body, rear, b1, b8, unit = (
-            by.get((speed, design, p), nan) for p in (BODY, "body_rear", "bogie1", "bogie8", "b1_fl")
-        )
+    points = (body_point, body_rear(rows), bogies[0], bogies[-1], first_unit(rows))
+    for speed, design in sorted({(v, d) for v, d, location in by if location == body_point}):
+        body, rear, b1, b8, unit = (by.get((speed, design, p), nan) for p in points)
         table.append(
             {
                 "speed m/s": speed,
@@ -207,10 +211,10 @@ def results_table(rows: Rows) -> str:
                 "body RMS": body["rms_vertical_acceleration"],
                 "body peak": body.get("peak_vertical_acceleration", float("nan")),
                 "rear W": rear["sperling_vertical"],
-                "bogie1 RMS": b1["rms_vertical_acceleration"],
-                "bogie8 RMS": b8["rms_vertical_acceleration"],
-                "bogie1 disp mm": 1e3 * b1["max_vertical_displacement"],
-                "b1_fl RMS": unit["rms_vertical_acceleration"],
+                f"{points[2]} RMS": b1["rms_vertical_acceleration"],
+                f"{points[3]} RMS": b8["rms_vertical_acceleration"],
+                f"{points[2]} disp mm": 1e3 * b1["max_vertical_displacement"],
+                f"{points[4]} RMS": unit["rms_vertical_acceleration"],
             }
         )
     return markdown_table(table) if table else "(no runs at this load)"
@@ -272,8 +276,8 @@ def write_report(
         f"{sec.vertical_stiffness:g} N/m, damping {sec.longitudinal_damping:g} / {sec.lateral_damping:g} / "
         f"{sec.vertical_damping:g} N s/m (x / y / z).",
         "- Ride metrics: Sperling W (seed Eqs. 8-9) over 5 s windows, RMS and peak acceleration, maximum "
-        f"displacement. The car body's point is `{BODY}` (floor above the centre of gravity); `body_rear` is over "
-        "bogie 8.",
+        f"displacement. The car body's point is `{body_centre(rows)}` (floor above the centre of gravity); "
+        f"`{body_rear(rows)}` is over the last bogie.",
         "",
         "## Results next to the seed",
         "",

@@ -24,12 +24,41 @@ from pmeds_ros.physics.ride.metrics import PointMetrics
 from pmeds_ros.physics.ride.streaming import RideAccumulator
 from pmeds_ros.physics.scenario import Scenario
 from pmeds_ros.physics.simulation.monolithic import build_vehicle
-from pmeds_ros.physics.vehicles.vehicle import Vehicle
+from pmeds_ros.physics.vehicles.vehicle import MeasuringPoint, Part, Vehicle, select_points, shown_units, spread
 
 PLOT_SAMPLES = 20_000  # most points of a plotted history; longer runs are thinned to every d-th step
 PSD_SEGMENT = 4096  # samples per Welch segment (Hann window, half overlap: scipy.signal.welch defaults)
-PREFERRED_POINTS = ("body_front", "body_centre", "body_rear", "bogie1", "bogie4", "bogie8", "b1_fl", "body", "magnet")
-PREFERRED_UNITS = ("unit", "b1_fl", "b1_fr", "b4_ml", "b8_rl")
+
+
+def plotted_points(points: dict[str, MeasuringPoint]) -> list[str]:
+    """The measuring points plotted (histories and PSDs): every car-body point, the bogies of
+    `spread` and the first shown magnet unit (of the car: its body points, bogies 1, 4, 8
+    and b1_fl; of a small rig every point)."""
+    bogies = [p.role.bogie for p in points.values() if p.role.part == Part.BOGIE and p.role.bogie is not None]
+    return (
+        select_points(points, Part.CAR_BODY)
+        + select_points(points, Part.BOGIE, bogies=spread(bogies))
+        + shown_units(points)[:1]
+    )
+
+
+def plotted_units(points: dict[str, MeasuringPoint]) -> list[int]:
+    """Indices (into `Vehicle.unit_names`, ascending) of the magnet units whose gaps and
+    forces are plotted: a rig's one unit; of the car the front pair of its first bogie, the
+    middle left unit of its middle bogie and the rear left unit of its last (b1_fl, b1_fr,
+    b4_ml, b8_rl)."""
+    roles = [points[u].role for u in select_points(points, Part.MAGNET_UNIT)]
+    numbered = [r for r in roles if r.bogie is not None]
+    if not numbered:
+        return sorted(r.unit for r in roles if r.unit is not None)
+    chosen: list[int] = []
+    # per bogie of `spread`: which slot along it (0 front, 1 middle, -1 rear) and how many sides (left first)
+    for bogie, (slot, sides) in zip(spread([r.bogie or 0 for r in numbered]), ((0, 2), (1, 1), (-1, 1)), strict=False):
+        on = [r for r in numbered if r.bogie == bogie]
+        xs = sorted({r.x for r in on}, reverse=True)
+        at = sorted((r for r in on if r.x == xs[slot if slot < len(xs) else -1]), key=lambda r: -r.y)
+        chosen += [r.unit for r in at[:sides] if r.unit is not None]
+    return sorted(chosen)
 
 
 class StreamingWelch:
@@ -152,8 +181,8 @@ class _Pass:
         self.thinning = max(1, math.ceil((run.n_steps + 1) / PLOT_SAMPLES))
         self.force_thinning = max(1, math.ceil((run.n_steps // run.coupling_steps + 1) / PLOT_SAMPLES))
         self.start = round(run.settle_time / run.time_step)
-        self.points = [p for p in PREFERRED_POINTS if p in vehicle.measuring_points]
-        self.unit_index = [i for i, u in enumerate(vehicle.unit_names) if u in PREFERRED_UNITS]
+        self.points = plotted_points(vehicle.measuring_points)
+        self.unit_index = plotted_units(vehicle.measuring_points)
         mp = vehicle.measuring_points
         self.projection = np.column_stack(
             [mp[p].vertical for p in self.points] + [mp[p].lateral for p in self.points]

@@ -23,10 +23,13 @@ from typing import IO, Annotated, Any, ClassVar, Literal
 from annotated_types import Ge, Gt, MinLen
 from distributed import Client, as_completed
 
+from pmeds_ros.analysis.point_rows import role_columns
 from pmeds_ros.bagio import bag_complete, bag_problem, final_metrics
 from pmeds_ros.config import apply_override, load_scenario, read_yaml, validate
 from pmeds_ros.orchestrator import RunOptions, run_files
 from pmeds_ros.orchestrator import run as run_graph
+from pmeds_ros.physics.electromagnetics.force_tables import load_tables
+from pmeds_ros.physics.simulation.monolithic import build_vehicle
 
 Design = Literal["damped", "undamped"]
 Load = Literal["empty", "rated", "overload"]
@@ -171,12 +174,30 @@ def execute_sweep(
     return results, len(runs) - len(todo)
 
 
+def point_roles(run: SweepRun) -> dict[str, dict[str, Any]]:
+    """location -> role columns (`point_rows.role_columns`) of the vehicle of a run's scenario.
+    Every run of a sweep has the same points and roles (speed, load and design change masses
+    and degrees of freedom, not the measuring points), so one vehicle serves the sweep."""
+    scenario, _ = load_scenario(run.scenario, list(run.overrides))
+    vehicle = build_vehicle(scenario, load_tables(scenario.electromagnetics))
+    return {name: role_columns(p.role) for name, p in vehicle.measuring_points.items()}
+
+
 def collect(runs: list[SweepRun], bag_dir: Path) -> list[dict[str, Any]]:
-    """One row per run and measuring point with the run's final metrics."""
+    """One row per run and measuring point with the point's role columns and the run's final metrics."""
     rows: list[dict[str, Any]] = []
+    roles = point_roles(runs[0]) if runs else {}
     for r in runs:
         for location, metrics in final_metrics(bag_dir / r.name).items():
             rows.append(
-                {"speed": r.speed, "load": r.load, "design": r.design, "seed": r.seed, "location": location, **metrics}
+                {
+                    "speed": r.speed,
+                    "load": r.load,
+                    "design": r.design,
+                    "seed": r.seed,
+                    "location": location,
+                    **roles[location],
+                    **metrics,
+                }
             )
     return rows

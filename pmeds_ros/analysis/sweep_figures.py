@@ -12,13 +12,14 @@ matplotlib.use("Agg")  # files only; no display needed
 import matplotlib.pyplot as plt
 import numpy as np
 
+from pmeds_ros.analysis.point_rows import body_centre, body_rear, shown_bogies
 from pmeds_ros.physics.ride.metrics import GRADES, PEAK_LIMIT, RMS_LIMIT
 
 Rows = Sequence[dict[str, Any]]
-BODY = "body_centre"  # the car body's point in the figures; body_rear is drawn dashed in Fig 21
+# the car body's point in the figures is its centre (`point_rows.body_centre`); its rear is drawn dashed in Fig 21
 DESIGN_COLOURS = {"damped": "tab:blue", "undamped": "tab:orange"}
 LOAD_STYLES = {"empty": ":", "rated": "-", "overload": "--"}
-BOGIE_MARKERS = {"bogie1": "o", "bogie4": "s", "bogie8": "^"}
+BOGIE_MARKERS = ("o", "s", "^")  # the bogies of `point_rows.shown_bogies`, front first
 LABELS = {"damped": "optimised (damped)", "undamped": "original"}
 
 
@@ -62,7 +63,7 @@ def fig21(rows: Rows, directory: Path) -> Path:
     load = main_load(rows)
     fig, axes = plt.subplots(1, 3, figsize=(13, 4), dpi=100)
     for design, colour in DESIGN_COLOURS.items():
-        for point, style in ((BODY, "-"), ("body_rear", "--")):
+        for point, style in ((body_centre(rows), "-"), (body_rear(rows), "--")):
             for ax, metric in zip(
                 axes, ("sperling_vertical", "rms_vertical_acceleration", "peak_vertical_acceleration"), strict=True
             ):
@@ -89,7 +90,7 @@ def _bogie_figure(rows: Rows, metrics: Sequence[tuple[str, str]], title: str, pa
     fig, axes = plt.subplots(1, len(metrics), figsize=(5.5 * len(metrics), 4), dpi=100, squeeze=False)
     for ax, (metric, label) in zip(axes[0], metrics, strict=True):
         for design, colour in DESIGN_COLOURS.items():
-            for bogie, marker in BOGIE_MARKERS.items():
+            for bogie, marker in zip(shown_bogies(rows), BOGIE_MARKERS, strict=False):
                 label = f"{LABELS[design]}, {bogie}"
                 draw(
                     ax,
@@ -172,7 +173,11 @@ def fig24(rows: Rows, directory: Path) -> Path:
         ("peak_vertical_acceleration", "peak, m/s^2"),
     ]
     return _load_figure(
-        rows, [BODY], metrics, "Car body under varying loads (cf. seed Fig. 24)", directory / "fig24_car_body_loads.png"
+        rows,
+        [body_centre(rows)],
+        metrics,
+        "Car body under varying loads (cf. seed Fig. 24)",
+        directory / "fig24_car_body_loads.png",
     )
 
 
@@ -180,7 +185,7 @@ def fig25(rows: Rows, directory: Path) -> Path:
     metrics = [("rms_vertical_acceleration", "RMS, m/s^2"), ("peak_vertical_acceleration", "peak, m/s^2")]
     return _load_figure(
         rows,
-        ["bogie1", "bogie8"],
+        [shown_bogies(rows)[0], shown_bogies(rows)[-1]],
         metrics,
         "Bogies 1 and 8 under varying loads (cf. seed Fig. 25)",
         directory / "fig25_bogie_loads.png",

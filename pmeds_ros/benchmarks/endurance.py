@@ -18,6 +18,7 @@ from pmeds_ros.physics.electromagnetics.force_tables import load_tables
 from pmeds_ros.physics.ride.streaming import RideAccumulator
 from pmeds_ros.physics.simulation.gap_events import GapEventError
 from pmeds_ros.physics.simulation.monolithic import prepare, run_blocks
+from pmeds_ros.physics.vehicles.vehicle import Part, select_points
 
 DEFAULT_SPEEDS = (50.0, 80.0, 110.0)  # m/s, for the default scenarios
 
@@ -35,14 +36,17 @@ class Endurance:
     wall: float  # s
 
 
-def endure(name: str, scenario_path: Path, overrides: list[str], body: str) -> Endurance:
-    """One run to its end (or its gap event), streamed: memory does not grow with it."""
+def endure(name: str, scenario_path: Path, overrides: list[str]) -> Endurance:
+    """One run to its end (or its gap event), streamed: memory does not grow with it. The
+    point reported is the car body's centre (by role: `body_centre` of the car, the small
+    rigs' `body`)."""
     scenario, _ = load_scenario(scenario_path, overrides)
     tables = load_tables(scenario.electromagnetics)
     started = time.perf_counter()
     prepared = prepare(scenario, tables)
     vehicle, run = prepared[0].vehicle, scenario.run
     n = vehicle.n_dof
+    body = select_points(vehicle.measuring_points, Part.CAR_BODY, place="centre")[0]
     ride = RideAccumulator(vehicle.measuring_points, run.time_step, run.settle_time, n)
     low, high, event = np.inf, -np.inf, ""
     try:
@@ -60,15 +64,15 @@ def endure(name: str, scenario_path: Path, overrides: list[str], body: str) -> E
 
 def bench_endurance(duration: float, sweep: Path, machine: str) -> int:
     spec, scenario = load_sweep(sweep)
-    cases: list[tuple[str, Path, list[str], str]] = []
+    cases: list[tuple[str, Path, list[str]]] = []
     for speed in DEFAULT_SPEEDS:
         over = [f"run.duration={duration!r}", f"run.speed={speed!r}"]
-        cases.append((f"default single unit v{speed:g}", DEFAULT_SCENARIO, over, "body"))
-        cases.append((f"unit share v{speed:g}", CONFIG_DIR / "unit_share.yaml", over, "body"))
-        cases.append((f"default car v{speed:g}", CONFIG_DIR / "vehicle.yaml", over, "body_centre"))
+        cases.append((f"default single unit v{speed:g}", DEFAULT_SCENARIO, over))
+        cases.append((f"unit share v{speed:g}", CONFIG_DIR / "unit_share.yaml", over))
+        cases.append((f"default car v{speed:g}", CONFIG_DIR / "vehicle.yaml", over))
     for r in sweep_runs(spec, scenario):
         over = [*r.overrides, f"run.duration={duration!r}"]
-        cases.append((f"sweep {r.name}", r.scenario, over, "body_centre"))
+        cases.append((f"sweep {r.name}", r.scenario, over))
     limits = load_scenario(DEFAULT_SCENARIO)[0].limits
     print(f"machine: {machine}")
     print(
@@ -78,8 +82,8 @@ def bench_endurance(duration: float, sweep: Path, machine: str) -> int:
     )
     print(f"{'run':40} {'result':>8} {'gap min mm':>10} {'gap max mm':>10} {'W':>6} {'RMS':>7} {'wall s':>7}")
     failed = 0
-    for name, path, over, body in cases:
-        e = endure(name, path, over, body)
+    for name, path, over in cases:
+        e = endure(name, path, over)
         failed += not e.finished
         print(
             f"{e.name:40} {'finished' if e.finished else 'ENDED':>8} {e.min_gap * 1e3:10.2f} {e.max_gap * 1e3:10.2f} "

@@ -55,9 +55,9 @@ def execute(args: argparse.Namespace) -> int:
     while i < len(found) and found[i].frequency <= args.max_frequency:
         j = i + 1
         if not args.all:
-            kind = _kind(found[i].dominant)
+            kind = _kind(found[i].dominant, vehicle.unit_names)
             while j < len(found) and abs(found[j].frequency - found[i].frequency) < 0.02 * found[i].frequency:
-                if _kind(found[j].dominant) != kind:
+                if _kind(found[j].dominant, vehicle.unit_names) != kind:
                     break
                 j += 1
         m = found[i]
@@ -78,9 +78,10 @@ def execute(args: argparse.Namespace) -> int:
     return 0
 
 
-def _kind(dofs: tuple[str, ...]) -> str:
-    """The motion of a mode's first DOF with the body number left out, e.g. 'bogie_heave'."""
+def _kind(dofs: tuple[str, ...], units: tuple[str, ...]) -> str:
+    """The motion of a mode's first DOF with the body number left out, e.g. 'bogie_heave';
+    'unit_<motion>' for a DOF of one of the vehicle's magnet `units` (e.g. b2_ml_heave)."""
     body, _, motion = dofs[0].rpartition("_")
-    if body.startswith("b") and body[1:2].isdigit():
-        return "unit_" + motion  # a magnet unit, e.g. b2_ml
+    if body in units:
+        return "unit_" + motion
     return "".join(c for c in body if not c.isdigit()) + "_" + motion

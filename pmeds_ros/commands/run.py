@@ -5,11 +5,13 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from pmeds_ros.analysis.summary import summary
 from pmeds_ros.config import DEFAULT_SCENARIO, load_scenario
 from pmeds_ros.interface.exit_codes import ExitCode
 from pmeds_ros.interface.topics import CONTROL_COMMAND, MARKERS, NAMESPACE
-from pmeds_ros.orchestrator import RunError, RunOptions, run, summary
+from pmeds_ros.orchestrator import RunError, RunOptions, run
 from pmeds_ros.physics.scenario import Scenario
+from pmeds_ros.physics.vehicles.vehicle import MeasuringPoint
 
 HELP = "run a scenario through the ROS 2 node graph and record it to bags/<name>/"
 DESCRIPTION = (
@@ -190,10 +192,18 @@ def run_variant(args: argparse.Namespace, overrides: list[str], label: str) -> i
         print("\npmeds-ros run: interrupted; nodes stopped, the bag holds what was recorded")
         return ExitCode.INTERRUPTED
     print(f"bag: {report.bag} (domain {report.domain_id}, {report.wall_time:.1f} s wall)")
-    print(summary(report))
+    print(summary(report.metrics, measuring_points(scenario)))
     if args.fit_excitation:
         print_seed_comparison(report.metrics)
     return 0
+
+
+def measuring_points(scenario: Scenario) -> dict[str, MeasuringPoint]:
+    """The measuring points (with their roles) of the scenario's vehicle, built as the nodes built it."""
+    from pmeds_ros.physics.electromagnetics.force_tables import load_tables
+    from pmeds_ros.physics.simulation.monolithic import build_vehicle
+
+    return build_vehicle(scenario, load_tables(scenario.electromagnetics)).measuring_points
 
 
 def fitted_scale(scenario: Scenario) -> float:

@@ -13,11 +13,30 @@ from pathlib import Path
 
 import foxglove.layouts as fl
 
+from pmeds_ros.config import CONFIG_DIR, load_scenario
+from pmeds_ros.interface.scene import body_points
 from pmeds_ros.interface.topics import FRAME, MAGNET_FORCES, MARKERS, NAMESPACE, RIDE_METRICS, accel_topic
+from pmeds_ros.physics.electromagnetics.force_tables import load_tables
+from pmeds_ros.physics.simulation.monolithic import build_vehicle
 
 LAYOUT_FILE = Path(__file__).resolve().parents[2] / "config" / "foxglove_layout.json"
 CAR_FRAME = "car"  # moves with the vehicle along x at the run's speed (`view` sends it)
-BODY_POINTS = ("body_front", "body_centre", "body_rear", "body")  # the car's, and the single-unit rig's
+BUILT_IN_SCENARIOS = (
+    "vehicle.yaml",
+    "single_unit.yaml",
+    "unit_share.yaml",
+)  # in config/: whose body points are plotted
+
+
+def body_point_names() -> list[str]:
+    """The car-body measuring points (by role) of the built-in scenarios' vehicles, each name
+    once, in that order: the car's front, centre, rear, then the small rigs' body."""
+    names: list[str] = []
+    for file in BUILT_IN_SCENARIOS:
+        scenario, _ = load_scenario(CONFIG_DIR / file)
+        vehicle = build_vehicle(scenario, load_tables(scenario.electromagnetics))
+        names += [p for p in body_points(vehicle.measuring_points) if p not in names]
+    return names
 
 
 def _series(topic: str, field: str, label: str) -> fl.PlotSeries:
@@ -38,7 +57,7 @@ def rig_layout() -> fl.Layout:
     accelerations = fl.PlotPanel(
         title="car-body vertical acceleration (m/s^2)",
         config=fl.PlotConfig(
-            paths=[_series(accel_topic(p).path, "accel.linear.z", p) for p in BODY_POINTS],
+            paths=[_series(accel_topic(p).path, "accel.linear.z", p) for p in body_point_names()],
         ),
     )
     gaps = fl.PlotPanel(

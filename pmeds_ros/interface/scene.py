@@ -10,12 +10,13 @@ ROS imports: the scene node packs these into visualization_msgs/MarkerArray.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
 
 from pmeds_ros.physics.arrays import FloatArray
-from pmeds_ros.physics.vehicles.vehicle import Vehicle
+from pmeds_ros.physics.vehicles.vehicle import MeasuringPoint, Part, Vehicle, select_points
 
 GUIDEWAY_LENGTH = 120.0  # m of guideway shown, centred under the vehicle
 GUIDEWAY_WIDTH = 3.4  # m
@@ -32,9 +33,9 @@ class Box:
     size: FloatArray  # (3,)
 
 
-def body_points(names: list[str]) -> list[str]:
-    """The car-body measuring points among a vehicle's (names starting with 'body')."""
-    return [n for n in names if n.startswith("body")]
+def body_points(points: Mapping[str, MeasuringPoint]) -> list[str]:
+    """The names of a vehicle's car-body measuring points (by role), in its order."""
+    return select_points(points, Part.CAR_BODY)
 
 
 def quaternion(roll: float, pitch: float, yaw: float) -> FloatArray:

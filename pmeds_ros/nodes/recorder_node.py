@@ -83,7 +83,7 @@ class RecorderNode(RigNode):
         recorded = [t for t in RECORDED if t.publisher != "scene"]
         self.accel: dict[Topic, StepSequence] = {}  # the scene's per-step topics, checked for continuity
         if "scene" in self.graph:
-            points = body_points(list(load_context(self.get_name(), self.scenario_path).vehicle.measuring_points))
+            points = body_points(load_context(self.get_name(), self.scenario_path).vehicle.measuring_points)
             self.accel = {accel_topic(p): StepSequence(accel_topic(p).path) for p in points}
             recorded += [MARKERS, *self.accel]
         self.recorded = tuple(recorded)

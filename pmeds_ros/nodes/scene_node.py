@@ -54,7 +54,7 @@ class SceneNode(RigNode):
         self.unit_size = np.array([array.n_blocks * array.block_length, array.width, array.thickness])
         vehicle = self.ctx.vehicle
         self.n = vehicle.n_dof
-        self.points = {p: vehicle.measuring_points[p] for p in body_points(list(vehicle.measuring_points))}
+        self.points = {p: vehicle.measuring_points[p] for p in body_points(vehicle.measuring_points)}
         self.pub_markers = self.advertise(MARKERS)
         self.pub_accel = {p: self.advertise(accel_topic(p)) for p in self.points}
         self.accel_msg = {p: AccelStamped() for p in self.points}  # reused: publish serialises at once

@@ -78,3 +78,24 @@ def test_the_preflight_estimate_of_the_bag_size_is_the_bag_size(car_bag: Path) -
 def test_analyze_refuses_a_folder_that_is_not_a_bag(tmp_path: Path) -> None:
     result = cli("analyze", str(tmp_path))
     assert result.returncode != 0 and "not a rosbag2 bag" in result.stdout + result.stderr
+
+
+def test_the_unit_share_summary_and_analysis_show_its_bogie(tmp_path: Path) -> None:
+    """The unit share's points by role (car body, bogie, magnet unit): `run` prints its
+    bogie, `analyze` plots it and its offline metrics equal the live ones."""
+    result = cli(
+        "run", str(CONFIG_DIR / "unit_share.yaml"), "run.duration=2", "run.settle_time=0.5",
+        "--bag-dir", str(tmp_path), "--name", "share", "--quiet",
+    )  # fmt: skip
+    assert result.returncode == 0, result.stdout + result.stderr
+    locations = [line.split()[0] for line in result.stdout.splitlines() if line[:1].isalpha()]
+    start = locations.index("location")
+    assert locations[start + 1 : start + 4] == ["body", "bogie", "magnet"]
+    run = load_run(tmp_path / "share")
+    assert list(run.points) == ["body", "bogie", "magnet"] and set(run.psd) == set(run.points)
+    assert run.points["bogie"].vertical_acceleration.size > 0 and run.units == ("unit",)
+    analysis = cli("analyze", str(tmp_path / "share"), "--out", str(tmp_path / "out"))
+    assert analysis.returncode == 0, analysis.stdout + analysis.stderr
+    assert "offline metrics equal the live metrics" in analysis.stdout
+    for name in ("histories.png", "psd.png", "gaps_forces.png"):
+        assert (tmp_path / "out" / name).stat().st_size > 0, name

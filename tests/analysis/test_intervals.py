@@ -13,7 +13,9 @@ import pytest
 from scipy import stats
 
 from pmeds_ros.analysis.intervals import case_means, half_width, interval_claims
+from pmeds_ros.analysis.point_rows import role_columns
 from pmeds_ros.physics.ride.metrics import METRIC_FIELDS
+from pmeds_ros.physics.vehicles.vehicle import Part, PointRole
 
 
 def test_half_width_is_students_t_interval() -> None:
@@ -30,6 +32,13 @@ def test_the_interval_covers_the_true_mean_95_percent_of_the_time() -> None:
         x = rng.normal(3.0, 0.5, 3)  # three realisations, as the study
         covered += abs(float(np.mean(x)) - 3.0) <= half_width(list(x))
     assert covered / trials == pytest.approx(0.95, abs=0.015)
+
+
+ROLES = {  # the role columns (`point_rows.role_columns`) of the car's points in these rows
+    "body_centre": role_columns(PointRole(Part.CAR_BODY, place="centre")),
+    "body_rear": role_columns(PointRole(Part.CAR_BODY, place="rear")),
+    **{f"bogie{b}": role_columns(PointRole(Part.BOGIE, bogie=b)) for b in (1, 4, 8)},
+}
 
 
 def rows_of(w_damped: float, w_orig: float, spread: float, seeds: int = 3) -> list[dict[str, object]]:
@@ -50,7 +59,10 @@ def rows_of(w_damped: float, w_orig: float, spread: float, seeds: int = 3) -> li
             metrics["max_vertical_displacement"] = 0.002 - 1e-6 * speed
             metrics["rms_vertical_acceleration"] = value / 100.0
             metrics["peak_vertical_acceleration"] = value / 10.0
-            rows.append({"speed": speed, "load": load, "design": design, "seed": seed, "location": location, **metrics})
+            role = ROLES[location]
+            rows.append(
+                {"speed": speed, "load": load, "design": design, "seed": seed, "location": location, **role, **metrics}
+            )
     return rows
 
 

@@ -44,16 +44,20 @@ def test_the_sweep_reports_every_seed_statement_with_its_verdict_from_real_runs(
     """Rows of 8 short monolithic car runs (2 speeds x 2 loads x 2 designs): the report's
     seed table has a line per statement of Figs 21-25 and Sec. 4.3, and each verdict
     agrees with the rows it came from, recomputed here."""
+    from pmeds_ros.analysis.point_rows import role_columns
     from pmeds_ros.analysis.report import seed_comparison
-    from pmeds_ros.physics.simulation.monolithic import simulate_metrics
+    from pmeds_ros.physics.simulation.monolithic import build_vehicle, simulate_metrics
 
     rows = []
     scenario = None
     for speed, load, design in itertools.product((50.0, 110.0), ("empty", "rated"), ("damped", "undamped")):
         overrides = [f"run.speed={speed}", f"vehicle.load={load}", f"vehicle.damped={design == 'damped'}"]
         scenario = load_scenario(CONFIG_DIR / "vehicle.yaml", [*overrides, "run.duration=3", "run.settle_time=0.5"])[0]
-        for location, m in simulate_metrics(scenario, load_tables(scenario.electromagnetics)).items():
-            rows.append({"speed": speed, "load": load, "design": design, "location": location, **vars(m)})
+        tables = load_tables(scenario.electromagnetics)
+        points = build_vehicle(scenario, tables).measuring_points
+        for location, m in simulate_metrics(scenario, tables).items():
+            role = role_columns(points[location].role)
+            rows.append({"speed": speed, "load": load, "design": design, "location": location, **role, **vars(m)})
     assert scenario is not None
     lines = seed_comparison(rows, scenario.track)[0].splitlines()
     by_claim = {line.split(" | ")[0].lstrip("| "): line for line in lines[2:]}

@@ -23,7 +23,7 @@ from pmeds_ros.physics.track.irregularity import random_profile
 from pmeds_ros.physics.vehicles import registry
 from pmeds_ros.physics.vehicles.linear_model import modes
 from pmeds_ros.physics.vehicles.trim import trim_height
-from pmeds_ros.physics.vehicles.vehicle import MeasuringPoint, Vehicle
+from pmeds_ros.physics.vehicles.vehicle import MeasuringPoint, Part, PointRole, Vehicle
 
 
 @dataclass(frozen=True)
@@ -53,7 +53,7 @@ def build_rigid_mass(spec: RigidMassSpec, tables: ForceTables, speed: float) -> 
         trim_lift=np.array([weight]),
         has_damping_plates=False,
         unit_lateral_positions=np.zeros(1),
-        measuring_points={"mass": MeasuringPoint(np.ones(1), np.zeros(1))},
+        measuring_points={"mass": MeasuringPoint(np.ones(1), np.zeros(1), PointRole(Part.CAR_BODY, place="centre"))},
     )
 
 

@@ -23,11 +23,22 @@ from pmeds_ros.physics.arrays import FloatArray
 from pmeds_ros.physics.constants import STANDARD_GRAVITY
 from pmeds_ros.physics.electromagnetics.force_tables import ForceTables
 from pmeds_ros.physics.vehicles.trim import static_unit_loads, trim_height
-from pmeds_ros.physics.vehicles.vehicle import GuidanceWheels, MeasuringPoint, RigidBody, Vehicle, moving_body
+from pmeds_ros.physics.vehicles.vehicle import (
+    Direction,
+    GuidanceWheels,
+    MeasuringPoint,
+    Part,
+    Place,
+    PointRole,
+    RigidBody,
+    Vehicle,
+    moving_body,
+)
 
 RIGID_DOFS = ("heave", "sway", "roll", "pitch", "yaw")
 UNIT_SLOTS = (("f", 0), ("m", 1), ("r", 2))  # front, middle, rear on a bogie
 SIDES = (("l", 1.0), ("r", -1.0))  # left (+y), right (-y)
+BOTH: tuple[Direction, ...] = ("vertical", "lateral")  # what every measuring point of the car measures
 
 
 @dataclass(frozen=True)
@@ -227,10 +238,13 @@ def build_car(spec: CarSpec, tables: ForceTables, speed: float) -> Vehicle:
                     wheel_rows.append(asm.point(first, (xu, 0.0, spec.guidance.height - bogie_spec.cg_height))[1])
                     wheel_units.append(u)
         centre = asm.point(first, (0.0, 0.0, 0.0))
-        points[f"bogie{b + 1}"] = MeasuringPoint(centre[2], centre[1])
-    for label, x in zip(("front", "centre", "rear"), spec.body_points, strict=False):
+        points[f"bogie{b + 1}"] = MeasuringPoint(
+            centre[2], centre[1], PointRole(Part.BOGIE, xb, bogie=b + 1, directions=BOTH)
+        )
+    places: tuple[Place, ...] = ("front", "centre", "rear")
+    for label, x in zip(places, spec.body_points, strict=False):
         p = asm.point(0, (x, 0.0, spec.floor_height - body_spec.cg_height))
-        points[f"body_{label}"] = MeasuringPoint(p[2], p[1])
+        points[f"body_{label}"] = MeasuringPoint(p[2], p[1], PointRole(Part.CAR_BODY, x, place=label, directions=BOTH))
     wheels = GuidanceWheels(
         lateral_map=np.array(wheel_rows),
         stiffness=np.full(len(wheel_rows), spec.guidance.stiffness),
@@ -240,7 +254,10 @@ def build_car(spec: CarSpec, tables: ForceTables, speed: float) -> Vehicle:
     wheel_k = wheels.lateral_map.T @ (wheels.stiffness[:, None] * wheels.lateral_map)
     wheel_c = wheels.lateral_map.T @ (wheels.damping[:, None] * wheels.lateral_map)
     for u in range(n_units):
-        points[unit_names[u]] = MeasuringPoint(pz[u], py[u])
+        role = PointRole(
+            Part.MAGNET_UNIT, float(unit_x[u]), float(unit_y[u]), bogie=u // 6 + 1, unit=u, directions=BOTH
+        )
+        points[unit_names[u]] = MeasuringPoint(pz[u], py[u], role)
     stiffness = asm.stiffness + wheel_k
     loads = static_unit_loads(tables, speed, stiffness, pz, gravity)
     rigid = {1: 1, 2: 0, 3: 2, 4: 3, 5: 4}  # y, z, roll, pitch, yaw <- RIGID_DOFS (heave, sway, roll, pitch, yaw)

@@ -13,7 +13,7 @@ from annotated_types import Gt
 from pmeds_ros.physics.constants import STANDARD_GRAVITY
 from pmeds_ros.physics.electromagnetics.force_tables import ForceTables
 from pmeds_ros.physics.vehicles.trim import trim_height
-from pmeds_ros.physics.vehicles.vehicle import MeasuringPoint, Vehicle, moving_body
+from pmeds_ros.physics.vehicles.vehicle import MeasuringPoint, Part, PointRole, Vehicle, moving_body
 
 
 @dataclass(frozen=True)
@@ -30,6 +30,8 @@ class SingleUnitSpec:
 
 
 BODY_BOX = (1.0, 0.6, 0.5)  # m, the body as shown (the seed's rig has no shape)
+BODY = PointRole(Part.CAR_BODY, place="centre")  # the equivalent body: vertical only
+MAGNET = PointRole(Part.MAGNET_UNIT, unit=0)
 
 
 def build_single_unit(spec: SingleUnitSpec, tables: ForceTables, speed: float) -> Vehicle:
@@ -55,8 +57,8 @@ def build_single_unit(spec: SingleUnitSpec, tables: ForceTables, speed: float) -
             has_damping_plates=tables.has_damping,
             unit_lateral_positions=np.zeros(1),
             measuring_points={
-                "body": MeasuringPoint(np.array([1.0, 0.0]), np.zeros(2)),
-                "magnet": MeasuringPoint(np.array([0.0, 1.0]), np.zeros(2)),
+                "body": MeasuringPoint(np.array([1.0, 0.0]), np.zeros(2), BODY),
+                "magnet": MeasuringPoint(np.array([0.0, 1.0]), np.zeros(2), MAGNET),
             },
             bodies=(moving_body("body", 2, (0.0, 0.0, float(height[0]) + 0.4), BODY_BOX, {2: 0}),),
         )
@@ -75,8 +77,8 @@ def build_single_unit(spec: SingleUnitSpec, tables: ForceTables, speed: float) -
         has_damping_plates=False,
         unit_lateral_positions=np.zeros(1),
         measuring_points={
-            "body": MeasuringPoint(np.ones(1), np.zeros(1)),
-            "magnet": MeasuringPoint(np.ones(1), np.zeros(1)),
+            "body": MeasuringPoint(np.ones(1), np.zeros(1), BODY),
+            "magnet": MeasuringPoint(np.ones(1), np.zeros(1), MAGNET),
         },
         bodies=(moving_body("body", 1, (0.0, 0.0, float(height[0]) + 0.4), BODY_BOX, {2: 0}),),
     )

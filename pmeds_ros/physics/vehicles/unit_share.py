@@ -21,7 +21,7 @@ from annotated_types import Ge, Gt
 from pmeds_ros.physics.constants import STANDARD_GRAVITY
 from pmeds_ros.physics.electromagnetics.force_tables import ForceTables
 from pmeds_ros.physics.vehicles.trim import trim_height
-from pmeds_ros.physics.vehicles.vehicle import MeasuringPoint, RigidBody, Vehicle, moving_body
+from pmeds_ros.physics.vehicles.vehicle import MeasuringPoint, Part, PointRole, RigidBody, Vehicle, moving_body
 
 
 @dataclass(frozen=True)
@@ -38,6 +38,11 @@ class UnitShareSpec:
     secondary_stiffness: Annotated[float, Ge(0)] = 450e3 / 6  # N/m, the share of a bogie's vertical secondary
     secondary_damping: Annotated[float, Ge(0)] = 80e3 / 6  # N s/m, likewise
     damped: bool = True  # False: the unit fixed to its bogie (no elastic element, no plates)
+
+
+BODY = PointRole(Part.CAR_BODY, place="centre")  # the body share: vertical only, like every point here
+BOGIE = PointRole(Part.BOGIE)  # one bogie share: no bogie number
+MAGNET = PointRole(Part.MAGNET_UNIT, unit=0)
 
 
 def shown_bodies(n_dof: int, trim_height: float) -> tuple[RigidBody, ...]:
@@ -77,9 +82,9 @@ def build_unit_share(spec: UnitShareSpec, tables: ForceTables, speed: float) -> 
             has_damping_plates=tables.has_damping,
             unit_lateral_positions=np.zeros(1),
             measuring_points={
-                "body": MeasuringPoint(np.array([1.0, 0.0, 0.0]), np.zeros(3)),
-                "bogie": MeasuringPoint(np.array([0.0, 1.0, 0.0]), np.zeros(3)),
-                "magnet": MeasuringPoint(np.array([0.0, 0.0, 1.0]), np.zeros(3)),
+                "body": MeasuringPoint(np.array([1.0, 0.0, 0.0]), np.zeros(3), BODY),
+                "bogie": MeasuringPoint(np.array([0.0, 1.0, 0.0]), np.zeros(3), BOGIE),
+                "magnet": MeasuringPoint(np.array([0.0, 0.0, 1.0]), np.zeros(3), MAGNET),
             },
             bodies=shown_bodies(3, float(height[0])),
         )
@@ -98,9 +103,9 @@ def build_unit_share(spec: UnitShareSpec, tables: ForceTables, speed: float) -> 
         has_damping_plates=False,
         unit_lateral_positions=np.zeros(1),
         measuring_points={
-            "body": MeasuringPoint(np.array([1.0, 0.0]), np.zeros(2)),
-            "bogie": MeasuringPoint(np.array([0.0, 1.0]), np.zeros(2)),
-            "magnet": MeasuringPoint(np.array([0.0, 1.0]), np.zeros(2)),
+            "body": MeasuringPoint(np.array([1.0, 0.0]), np.zeros(2), BODY),
+            "bogie": MeasuringPoint(np.array([0.0, 1.0]), np.zeros(2), BOGIE),
+            "magnet": MeasuringPoint(np.array([0.0, 1.0]), np.zeros(2), MAGNET),
         },
         bodies=shown_bodies(2, float(height[0])),
     )

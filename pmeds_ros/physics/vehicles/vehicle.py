@@ -14,20 +14,90 @@ with the magnet forces and the track as the inputs u.
 from __future__ import annotations
 
 import functools
+from collections.abc import Collection, Mapping, Sequence
 from dataclasses import dataclass
+from enum import StrEnum
+from typing import Literal
 
 import numpy as np
 
 from pmeds_ros.physics.arrays import FloatArray, IntArray
 
 
+class Part(StrEnum):
+    """What a measuring point is on."""
+
+    CAR_BODY = "car body"  # the car body (or the equivalent body of a small rig)
+    BOGIE = "bogie"  # a bogie (or a unit's share of one)
+    MAGNET_UNIT = "magnet unit"
+
+
+Place = Literal["front", "centre", "rear"]  # where along the car body
+Direction = Literal["vertical", "lateral"]
+
+
+@dataclass(frozen=True)
+class PointRole:
+    """What a measuring point is: the vehicle model says it, consumers select by it
+    (`select_points`), never by the point's name."""
+
+    part: Part
+    x: float = 0.0  # m along the vehicle from its centre, + forward
+    y: float = 0.0  # m across it, + left
+    place: Place | None = None  # car-body points: where along the car body; None elsewhere
+    bogie: int | None = None  # the bogie (1 = front) it is on or under, where there are several
+    unit: int | None = None  # magnet-unit points: the index into `Vehicle.unit_names`
+    directions: tuple[Direction, ...] = ("vertical",)  # the displacements it measures (lateral: `lateral` is not 0)
+
+
 @dataclass(frozen=True)
 class MeasuringPoint:
     """A point whose motion the ride metrics evaluate: rows (n,) mapping q to its
-    vertical (m, + up) and lateral (m, + left) displacement."""
+    vertical (m, + up) and lateral (m, + left) displacement, and what it is."""
 
     vertical: FloatArray
     lateral: FloatArray
+    role: PointRole
+
+
+def select_points(
+    points: Mapping[str, MeasuringPoint],
+    part: Part,
+    place: Place | None = None,
+    bogies: Collection[int] | None = None,
+) -> list[str]:
+    """The names of the points on `part` (in the vehicle's order), optionally only those
+    at `place` or on the bogies numbered in `bogies` (points without a bogie number pass)."""
+    return [
+        name
+        for name, p in points.items()
+        if p.role.part == part
+        and (place is None or p.role.place == place)
+        and (bogies is None or p.role.bogie is None or p.role.bogie in bogies)
+    ]
+
+
+def spread(numbers: Sequence[int]) -> tuple[int, ...]:
+    """The first, the middle and the last of `numbers` (sorted, without repeats): the bogies
+    shown one by one (1, 4, 8 of the car's 8)."""
+    ordered = sorted(set(numbers))
+    if not ordered:
+        return ()
+    return tuple(sorted({ordered[0], ordered[(len(ordered) - 1) // 2], ordered[-1]}))
+
+
+def shown_units(points: Mapping[str, MeasuringPoint]) -> list[str]:
+    """The magnet-unit points shown one by one: the front-left unit of each bogie of
+    `spread` (b1_fl, b4_fl, b8_fl of the car), or every unit of a vehicle without bogie numbers."""
+    units = select_points(points, Part.MAGNET_UNIT)
+    numbered = [u for u in units if points[u].role.bogie is not None]
+    if not numbered:
+        return units
+    out = []
+    for bogie in spread([points[u].role.bogie or 0 for u in numbered]):
+        on = [u for u in numbered if points[u].role.bogie == bogie]
+        out.append(max(on, key=lambda u: (points[u].role.x, points[u].role.y)))
+    return out
 
 
 @dataclass(frozen=True)

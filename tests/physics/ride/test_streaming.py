@@ -20,7 +20,7 @@ from pmeds_ros.physics.ride.weighting import WeightingFilter, weighted_rms, weig
 from pmeds_ros.physics.simulation.monolithic import simulate, simulate_metrics
 from pmeds_ros.physics.track.irregularity import STEP_CHUNK, ExcitationSource, TrackSpec, unit_excitation
 from pmeds_ros.physics.track.spectra import PSDS
-from pmeds_ros.physics.vehicles.vehicle import MeasuringPoint
+from pmeds_ros.physics.vehicles.vehicle import MeasuringPoint, Part, PointRole
 
 H = 0.002  # s
 SETTLE = 1.0  # s
@@ -29,8 +29,12 @@ SETTLE = 1.0  # s
 def points() -> dict[str, MeasuringPoint]:
     """Two points on three coordinates: one vertical only, one also lateral."""
     return {
-        "a": MeasuringPoint(vertical=np.array([1.0, 0.0, 0.0]), lateral=np.zeros(3)),
-        "b": MeasuringPoint(vertical=np.array([1.0, -0.5, 0.0]), lateral=np.array([0.0, 0.0, 1.0])),
+        "a": MeasuringPoint(vertical=np.array([1.0, 0.0, 0.0]), lateral=np.zeros(3), role=PointRole(Part.CAR_BODY)),
+        "b": MeasuringPoint(
+            vertical=np.array([1.0, -0.5, 0.0]),
+            lateral=np.array([0.0, 0.0, 1.0]),
+            role=PointRole(Part.BOGIE, directions=("vertical", "lateral")),
+        ),
     }
 
 
