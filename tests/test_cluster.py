@@ -23,7 +23,7 @@ from tests.conftest import canonical_by_topic, cli
 
 pytestmark = pytest.mark.graph  # real node processes: the slow tier
 
-SWEEP = ["speeds=[50.0, 80.0]", "loads=[rated]", "designs=[damped, undamped]", "duration=1.5", "settle_time=0.3"]
+SWEEP = ["speeds=[50.0, 80.0]", "loads=[rated]", "designs=[damped, original]", "duration=1.5", "settle_time=0.3"]
 DASK = str(Path(sys.prefix) / "bin" / "dask")
 
 

@@ -1,16 +1,18 @@
 """Monte Carlo over track realisations: per-case means with 95 % confidence intervals, and
-the seed's claims tested against those intervals.
+the paper's claims tested against those intervals.
 
-Each case (speed x load x design) is run over N independent track realisations (seeds).
+Each case (speed x load x design) is run over N independent track realisations (one
+run.seed, the random-number seed of the track, each).
 The interval of a metric's mean is Student's t: mean +- t(0.975, N-1) s / sqrt(N), with s
 the sample standard deviation over the realisations (the realisations are independent and
 the metric's spread is taken as normal). Comparisons of the two designs are paired: both
-designs of a seed run on the same track, so the interval is that of the mean difference.
+designs of a realisation run on the same track, so the interval is that of the mean difference.
 With one realisation there is no interval (NaN), and a claim is only "one realisation".
 """
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections import defaultdict
 from collections.abc import Sequence
@@ -19,9 +21,9 @@ from typing import Any
 import numpy as np
 from scipy import stats
 
-from pmeds_ros.analysis.point_rows import ROLE_COLUMNS, body_centre, locations, shown_bogies
-from pmeds_ros.physics.ride.metrics import METRIC_FIELDS, PEAK_LIMIT, RMS_LIMIT
-from pmeds_ros.physics.vehicles.vehicle import Part
+from pmeds_ros.analysis.claims import CLAIMS, claim_points, claim_text
+from pmeds_ros.analysis.point_rows import ROLE_COLUMNS
+from pmeds_ros.physics.ride.metrics import METRIC_FIELDS
 
 Rows = Sequence[dict[str, Any]]
 CONFIDENCE = 0.95
@@ -36,8 +38,8 @@ def half_width(values: Sequence[float]) -> float:
 
 
 def case_means(rows: Rows) -> list[dict[str, Any]]:
-    """One row per case and point: every metric's mean over the seeds, its interval's
-    half-width (`<metric>_ci95`) and the number of seeds `n`, in the rows' order."""
+    """One row per case and point: every metric's mean over the realisations, its interval's
+    half-width (`<metric>_ci95`) and the number of realisations `n`, in the rows' order."""
     groups: dict[tuple[Any, ...], list[dict[str, Any]]] = defaultdict(list)
     for r in rows:
         groups[(r["speed"], r["load"], r["design"], r["location"])].append(r)
@@ -77,7 +79,7 @@ def _text(m: float, low: float, high: float, n: int, fmt: str = ".3g") -> str:
 
 
 class _Claims:
-    """The per-seed rows of one load, and the table being written."""
+    """The per-realisation rows of one load, and the table being written."""
 
     def __init__(self, rows: Rows, load: str) -> None:
         self.rows = [r for r in rows if r["load"] == load]
@@ -88,7 +90,7 @@ class _Claims:
     def values(
         self, location: str, metric: str, speed: float, rows: Rows | None = None, **match: Any
     ) -> dict[int, float]:
-        """seed -> value at one speed."""
+        """run.seed -> value at one speed."""
         return {
             int(r["seed"]): float(r[metric])
             for r in (self.rows if rows is None else rows)
@@ -113,7 +115,7 @@ class _Claims:
             self.add(claim, f"worst: {_text(m, low, high, n)} ({where})", _verdict(low, high, limit, n))
 
     def lower(self, claim: str, location: str, metric: str, a: dict[str, Any], b: dict[str, Any]) -> None:
-        """a's value below b's at every speed, paired seed by seed (same track)."""
+        """a's value below b's at every speed, paired realisation by realisation (same track)."""
         verdicts, worst = [], None
         for v in self.speeds:
             xa = self.values(location, metric, v, rows=self.all_rows, **a)
@@ -129,7 +131,7 @@ class _Claims:
             self.add(claim, f"difference, worst speed {v:g} m/s: {_text(m, low, high, n, '+.3g')}", _overall(verdicts))
 
     def trend(self, claim: str, location: str, metric: str, sign: int, **match: Any) -> None:
-        """The slope over speed (least squares per seed) has `sign` (+1 rising, -1 falling)."""
+        """The slope over speed (least squares per realisation) has `sign` (+1 rising, -1 falling)."""
         by_seed: dict[int, list[tuple[float, float]]] = defaultdict(list)
         for v in self.speeds:
             for seed, y in self.values(location, metric, v, **match).items():
@@ -142,7 +144,7 @@ class _Claims:
             self.add(claim, f"slope per m/s: {_text(m, low, high, n)}", verdict)
 
     def level(self, claim: str, location: str, metric: str, value: float) -> None:
-        """Where the seed's `value` lies against the intervals over speed (damped)."""
+        """Where the paper's `value` lies against the intervals over speed (damped)."""
         parts = []
         for v in self.speeds:
             x = list(self.values(location, metric, v, design="damped").values())
@@ -152,7 +154,7 @@ class _Claims:
         if parts:
             low, high, n = min(p[0] for p in parts), max(p[1] for p in parts), min(p[2] for p in parts)
             where = "below" if value < low else "above" if value > high else "inside"
-            verdict = "one realisation: no interval" if n < 2 else f"level: the seed's {value:g} is {where} them"
+            verdict = "one realisation: no interval" if n < 2 else f"level: the paper's {value:g} is {where} them"
             self.add(claim, f"intervals span [{low:.3g}, {high:.3g}] over speed", verdict)
 
 
@@ -176,41 +178,29 @@ def _overall(verdicts: list[str]) -> str:
 
 
 def interval_claims(rows: Rows, load: str) -> list[str]:
-    """A Markdown table: every seed statement of Figs 21-25 and Sec. 4.3 (as in
-    `report.seed_comparison`) tested against the 95 % intervals over the seeds, from the
-    per-seed rows; comparisons of designs are paired, trends are slopes over speed."""
+    """A Markdown table: every claim of the paper's Figs 21-25 and Sec. 4.3 (`claims.CLAIMS`,
+    as in `report.paper_comparison`) tested against the 95 % intervals over the track
+    realisations, from the per-realisation rows; comparisons of designs and loads are paired
+    (one line per pair of loads), trends are slopes over speed."""
     c = _Claims(rows, load)
-    body = body_centre(rows)
-    bogies = shown_bogies(rows)
-    c.below("Fig. 21: damped car body W < 2.5 at every speed", [body], "sperling_vertical", 2.5)
-    c.level("Fig. 21: damped car body RMS about 0.02 m/s^2", body, "rms_vertical_acceleration", 0.02)
-    c.trend("Fig. 21: the original's peak acceleration grows with speed", body, "peak_vertical_acceleration", +1,
-            design="undamped")  # fmt: skip
-    c.lower("Fig. 21: the damped car body rides better than the original (W)", body, "sperling_vertical",
-            {"design": "damped", "load": load}, {"design": "undamped", "load": load})  # fmt: skip
-    for bogie in bogies:
-        c.lower(f"Fig. 22: the plates lower {bogie}'s RMS", bogie, "rms_vertical_acceleration",
-                {"design": "damped", "load": load}, {"design": "undamped", "load": load})  # fmt: skip
-    c.trend(
-        f"Fig. 22: bogie RMS grows with speed ({bogies[-1]})",
-        bogies[-1],
-        "rms_vertical_acceleration",
-        +1,
-        design="damped",
-    )
-    c.below(
-        f"Fig. 23: bogie displacement < 2.5 mm ({bogies[0]}, mm)", [bogies[0]], "max_vertical_displacement", 2.5, 1e3
-    )
-    c.trend("Fig. 23: bogie displacement falls with speed", bogies[0], "max_vertical_displacement", -1, design="damped")
-    for heavier, lighter in (("overload", "rated"), ("rated", "empty")):
-        c.lower(f"Fig. 24: more payload, lower car body W ({heavier} against {lighter})", body, "sperling_vertical",
-                {"design": "damped", "load": heavier}, {"design": "damped", "load": lighter})  # fmt: skip
-        c.lower(f"Fig. 25: less mass, lower bogie RMS ({lighter} against {heavier})", bogies[0],
-                "rms_vertical_acceleration", {"design": "damped", "load": lighter},
-                {"design": "damped", "load": heavier})  # fmt: skip
-    body_points = sorted(locations(rows, Part.CAR_BODY))
-    c.below(f"Sec. 4.3: car-body peak < {PEAK_LIMIT} m/s^2 (every point)", body_points, "peak_vertical_acceleration",
-            PEAK_LIMIT)  # fmt: skip
-    c.below(f"Sec. 4.3: car-body RMS < {RMS_LIMIT} m/s^2 (every point)", body_points, "rms_vertical_acceleration",
-            RMS_LIMIT)  # fmt: skip
+    for claim in CLAIMS:
+        for points in claim_points(claim, rows):
+            text, point = claim_text(claim, points), points[0]
+            metric = claim.metrics[0]
+            if claim.test == "below":
+                for m, bound in zip(claim.metrics, claim.bounds, strict=True):
+                    label = text if len(claim.metrics) == 1 else f"{text}: {m}"
+                    if claim.scale != 1.0:  # values shown in claim.unit, e.g. "(bogie1, mm)"
+                        label = f"{label[:-1]}, {claim.unit})" if label.endswith(")") else f"{label} ({claim.unit})"
+                    c.below(label, points, m, bound * claim.scale, claim.scale)
+            elif claim.test == "level":
+                c.level(text, point, metric, claim.bounds[0])
+            elif claim.test in ("rising", "falling"):
+                c.trend(text, point, metric, +1 if claim.test == "rising" else -1, design=claim.design)
+            elif claim.test == "designs":
+                c.lower(text, point, metric, {"design": "damped", "load": load}, {"design": "original", "load": load})
+            else:
+                for low, high in itertools.pairwise(claim.loads):
+                    c.lower(f"{text} ({low} against {high})", point, metric,
+                            {"design": "damped", "load": low}, {"design": "damped", "load": high})  # fmt: skip
     return c.lines

@@ -1,5 +1,5 @@
-"""The sweep's report: scenario, models and parameters, results next to the seed's
-statements, with the figures (Markdown)."""
+"""The sweep's report: scenario, models and parameters, results next to the paper's
+claims, with the figures (Markdown)."""
 
 from __future__ import annotations
 
@@ -10,16 +10,16 @@ from typing import Any, get_args
 
 import numpy as np
 
+from pmeds_ros.analysis.claims import CLAIMS, EXCITATION, Claim, claim_points, claim_text
 from pmeds_ros.analysis.intervals import interval_claims
-from pmeds_ros.analysis.point_rows import body_centre, body_rear, first_unit, locations, shown_bogies
+from pmeds_ros.analysis.point_rows import body_centre, body_rear, first_unit, shown_bogies
 from pmeds_ros.analysis.sweep import Load, SweepSpec
 from pmeds_ros.analysis.sweep_figures import main_load, series
 from pmeds_ros.analysis.tables import markdown_table
-from pmeds_ros.physics.ride.metrics import PEAK_LIMIT, RMS_LIMIT, grade
+from pmeds_ros.physics.ride.metrics import grade
 from pmeds_ros.physics.scenario import Scenario
 from pmeds_ros.physics.track.irregularity import TrackSpec
 from pmeds_ros.physics.vehicles.car import CarSpec
-from pmeds_ros.physics.vehicles.vehicle import Part
 
 Rows = Sequence[dict[str, Any]]
 LOADS: tuple[str, ...] = get_args(Load)
@@ -38,8 +38,8 @@ def _falling(values: np.ndarray) -> bool:
     return _rising(-values)
 
 
-def _ratio(values: np.ndarray, seed: float) -> str:
-    return _range(values / seed, ".2g") if values.size else "n/a"
+def _ratio(values: np.ndarray, paper: float) -> str:
+    return _range(values / paper, ".2g") if values.size else "n/a"
 
 
 def _holds(ok: bool | None) -> str:
@@ -62,133 +62,67 @@ def _ordered(per: dict[str, np.ndarray], order: tuple[str, ...]) -> bool | None:
     return all(bool(np.all(lo < hi)) for lo, hi in itertools.pairwise(present))
 
 
-def seed_comparison(rows: Rows, track: TrackSpec) -> list[str]:
-    """Every number and trend the seed states in Sec. 4.2-4.3 (Figs 21-25) next to this
-    sweep's, with the ratio where the seed gives a number, and why they differ (a
-    Markdown table)."""
+def paper_comparison(rows: Rows, track: TrackSpec) -> list[str]:
+    """Every claim of the paper's Sec. 4.2-4.3 (Figs 21-25; `claims.CLAIMS`) next to this
+    sweep's rows (one realisation, or the means over several) at its main load, with the
+    ratio where the paper gives a number, and why they differ (a Markdown table)."""
     load = main_load(rows)
-    body, rear, bogies = body_centre(rows), body_rear(rows), shown_bogies(rows)
     excitation = (
         f"the excitation: {track.vertical} x {track.scale:g} (`track.scale`, fitted once to the single unit's "
-        "Fig. 17 body peak); the seed's Fig. 20c profile is not given"
+        "Fig. 17 body peak); the paper's Fig. 20c profile is not given"
     )
     table: list[dict[str, str]] = []
-
-    def add(claim: str, seed: str, rig: str, ratio: str, verdict: str, why: str = "") -> None:
-        if verdict == "does not hold" and not why:
-            why = "not explained yet: a finding of this sweep"
-        table.append(
-            {"seed": claim, "seed's value": seed, "rig": rig, "rig / seed": ratio, "verdict": verdict, "why": why}
-        )
-
-    _, w_damped = series(rows, body, "sperling_vertical", design="damped", load=load)
-    _, w_orig = series(rows, body, "sperling_vertical", design="undamped", load=load)
-    _, w_rear = series(rows, rear, "sperling_vertical", design="damped", load=load)
-    ok = bool(w_damped.size) and bool(w_damped.max() < 2.5)
-    add(
-        f"Fig. 21: damped car body W < 2.5 at every speed ({load})",
-        "< 2.5",
-        f"centre {_range(w_damped)}, rear {_range(w_rear)}",
-        _ratio(w_damped, 2.5),
-        _holds(ok if w_damped.size else None),
-        "" if ok else excitation,
-    )
-    _, rms_damped = series(rows, body, "rms_vertical_acceleration", design="damped", load=load)
-    add(
-        "Fig. 21: damped car body RMS",
-        "0.02 m/s^2",
-        f"{_range(rms_damped)} m/s^2",
-        _ratio(rms_damped, 0.02),
-        "level",
-        excitation,
-    )
-    _, peak_orig = series(rows, body, "peak_vertical_acceleration", design="undamped", load=load)
-    add(
-        "Fig. 21: the original's peak acceleration grows with speed",
-        "trend",
-        f"{_range(peak_orig)} m/s^2 over speed",
-        "",
-        _holds(_rising(peak_orig) if peak_orig.size >= 2 else None),
-    )
-    if w_damped.size and w_orig.size == w_damped.size:
-        change = 100.0 * (w_damped / w_orig - 1.0)
-        better = bool(np.all(change < 0))
-        add(
-            "Fig. 21: the damped car body rides better than the original",
-            "trend",
-            f"centre W {_range(change, '+.1f')} % against the original",
-            "",
-            _holds(better),
-            ""
-            if better
-            else "the plates damp the units' own mode (about 28 Hz), which the soft secondary suspension keeps "
-            "from the car body",
-        )
-    for bogie in bogies:
-        v, d = series(rows, bogie, "rms_vertical_acceleration", design="damped", load=load)
-        _, u = series(rows, bogie, "rms_vertical_acceleration", design="undamped", load=load)
-        if d.size and u.size == d.size:
-            change = 100.0 * (d / u - 1.0)
-            add(
-                f"Fig. 22: the plates lower {bogie}'s RMS",
-                "trend",
-                f"{_range(change, '+.0f')} % over {v.min():g}-{v.max():g} m/s",
-                "",
-                _holds(bool(np.all(change < 0))),
+    for claim in CLAIMS:
+        for points in claim_points(claim, rows):
+            rig, paper, ratio, verdict = _evaluate(claim, rows, points, load)
+            why = claim.why.replace(EXCITATION, excitation) if verdict in ("does not hold", "level") else ""
+            if verdict == "does not hold" and not why:
+                why = "not explained yet: a finding of this sweep"
+            table.append(
+                {
+                    "the paper": claim_text(claim, points),
+                    "the paper's value": paper,
+                    "rig": rig,
+                    "rig / paper": ratio,
+                    "verdict": verdict,
+                    "why": why,
+                }
             )
-    _, b8 = series(rows, bogies[-1], "rms_vertical_acceleration", design="damped", load=load)
-    add(
-        "Fig. 22: bogie RMS grows with speed",
-        "trend",
-        f"{bogies[-1]} {_range(b8)} m/s^2",
-        "",
-        _holds(_rising(b8) if b8.size >= 2 else None),
-    )
-    _, disp = series(rows, bogies[0], "max_vertical_displacement", design="damped", load=load)
-    add(
-        "Fig. 23: bogie displacement",
-        "< 2.5 mm",
-        f"{bogies[0]} {_range(disp * 1e3)} mm",
-        _ratio(disp, 0.0025),
-        _holds(bool(disp.max() < 0.0025) if disp.size else None),
-        "" if disp.size and disp.max() < 0.0025 else excitation,
-    )
-    add(
-        "Fig. 23: bogie displacement falls with speed",
-        "trend",
-        f"{bogies[0]} {_range(disp * 1e3)} mm over speed",
-        "",
-        _holds(_falling(disp) if disp.size >= 2 else None),
-    )
-    per = _by_load(rows, body, "sperling_vertical", "damped")
-    add(
-        "Fig. 24: more payload, lower car body W",
-        "trend",
-        ", ".join(f"{k} {_range(v)}" for k, v in per.items()) or "n/a",
-        "",
-        _holds(_ordered(per, ("overload", "rated", "empty"))),
-    )
-    per = _by_load(rows, bogies[0], "rms_vertical_acceleration", "damped")
-    add(
-        "Fig. 25: less mass, lower bogie RMS",
-        "trend",
-        ", ".join(f"{k} {_range(v)}" for k, v in per.items()) or "n/a",
-        "",
-        _holds(_ordered(per, ("empty", "rated", "overload"))),
-    )
-    car_body = set(locations(rows, Part.CAR_BODY))
-    peaks = np.array([r["peak_vertical_acceleration"] for r in rows if r["location"] in car_body])
-    rmss = np.array([r["rms_vertical_acceleration"] for r in rows if r["location"] in car_body])
-    if peaks.size:
-        ok = bool(peaks.max() < PEAK_LIMIT and rmss.max() < RMS_LIMIT)
-        add(
-            "Sec. 4.3 car-body limits (every run and car-body point)",
-            f"peak < {PEAK_LIMIT}, RMS < {RMS_LIMIT} m/s^2",
-            f"largest peak {peaks.max():.3g}, RMS {rmss.max():.3g} m/s^2",
-            f"{peaks.max() / PEAK_LIMIT:.2g} / {rmss.max() / RMS_LIMIT:.2g}",
-            _holds(ok),
-        )
     return [markdown_table(table)]
+
+
+def _evaluate(claim: Claim, rows: Rows, points: list[str], load: str) -> tuple[str, str, str, str]:
+    """(the rig's values, the paper's value, rig / paper, verdict) of one claim on one point group."""
+    metric, point = claim.metrics[0], points[0]
+    if claim.test in ("below", "level"):
+        texts, ratios, ok = [], [], True
+        for metric, bound in zip(claim.metrics, claim.bounds, strict=True):
+            values = np.concatenate(
+                [series(rows, p, metric, design=claim.design, load=load)[1] for p in points] or [np.zeros(0)]
+            )
+            texts.append(f"{_range(values * claim.scale)} {claim.unit}".strip())
+            ratios.append(_ratio(values, bound))
+            ok = ok and bool(values.size) and bool(values.max() < bound)
+            empty = not values.size
+        bounds = ", ".join(f"{b * claim.scale:g}" for b in claim.bounds)
+        if claim.test == "level":
+            return texts[0], f"about {bounds} {claim.unit}", ratios[0], "level"
+        return "; ".join(texts), f"< {bounds} {claim.unit}".strip(), " / ".join(ratios), _holds(None if empty else ok)
+    if claim.test in ("rising", "falling"):
+        v, y = series(rows, point, metric, design=claim.design, load=load)
+        trend = _rising(y) if claim.test == "rising" else _falling(y)
+        return f"{point} {_range(y * claim.scale)} over speed", "trend", "", _holds(trend if y.size >= 2 else None)
+    if claim.test == "designs":
+        v, d = series(rows, point, metric, design="damped", load=load)
+        _, o = series(rows, point, metric, design="original", load=load)
+        if not d.size or o.size != d.size:
+            return "n/a", "trend", "", "n/a"
+        change = 100.0 * (d / o - 1.0)
+        where = f"{point} {_range(change, '+.1f')} % against the original over {v.min():g}-{v.max():g} m/s"
+        return where, "trend", "", _holds(bool(np.all(change < 0)))
+    per = _by_load(rows, point, metric, "damped")
+    text = ", ".join(f"{k} {_range(v)}" for k, v in per.items()) or "n/a"
+    return text, "trend", "", _holds(_ordered(per, claim.loads))
 
 
 def results_table(rows: Rows) -> str:
@@ -236,27 +170,29 @@ def write_report(
     skipped: int,
     per_seed: Rows | None = None,
 ) -> Path:
-    """report.md. `rows`: per case (the means over the seeds when `per_seed` holds the
-    rows of every seed, `analysis.intervals`)."""
+    """report.md. `rows`: per case (the means over the track realisations when `per_seed`
+    holds the rows of every realisation, `analysis.intervals`)."""
     vehicle, track, run = scenario.vehicle, scenario.track, scenario.run
     if not isinstance(vehicle, CarSpec):
         raise ValueError("the sweep's report describes the full car (vehicle.model: car)")
     body, bogie, sec = vehicle.body, vehicle.bogie, vehicle.secondary.per_bogie
     lines = [
-        f"# {spec.name}: the seed's parameter study (Fu et al. 2025, Sec. 4.3, Figs 21-25)",
+        f"# {spec.name}: the paper's parameter study (Fu et al. 2025, Sec. 4.3, Figs 21-25)",
         "",
         "## Scenario",
         "",
         f"- Speeds {', '.join(f'{v:g}' for v in spec.speeds)} m/s; loads {', '.join(spec.loads)}; "
         f"designs {', '.join(spec.designs)}: {len(spec.speeds) * len(spec.loads) * len(spec.designs)} runs "
-        f"x {spec.seeds} seeds ({ran} run now, {skipped} complete from before); {spec.duration:g} s each, the first "
+        f"x {spec.realisations} track realisations ({ran} run now, {skipped} complete from before); "
+        f"{spec.duration:g} s each, the first "
         f"{spec.settle_time:g} s left out of the metrics.",
         f"- Track: vertical {track.vertical}, lateral {track.lateral}, cross level {track.cross_level}, "
         f"wavelengths {track.wavelength_min:g}-{track.wavelength_max:g} m, amplitude x {track.scale:g}, "
         + (
-            f"seed {spec.seed} (the same track for every run)."
-            if spec.seeds == 1
-            else f"seeds {spec.seed}-{spec.seed + spec.seeds - 1}: {spec.seeds} independent realisations per case "
+            f"run.seed {spec.seed} (the same track for every run)."
+            if spec.realisations == 1
+            else f"run.seed {spec.seed}-{spec.seed + spec.realisations - 1}: {spec.realisations} independent "
+            "realisations per case "
             "(the same realisations for every case); values are means over them with 95 % Student-t intervals."
         ),
         f"- Physics step {run.time_step * 1e3:g} ms, forces exchanged every {run.coupling_steps} steps; "
@@ -275,17 +211,17 @@ def write_report(
         f"- Secondary per bogie: stiffness {sec.longitudinal_stiffness:g} / {sec.lateral_stiffness:g} / "
         f"{sec.vertical_stiffness:g} N/m, damping {sec.longitudinal_damping:g} / {sec.lateral_damping:g} / "
         f"{sec.vertical_damping:g} N s/m (x / y / z).",
-        "- Ride metrics: Sperling W (seed Eqs. 8-9) over 5 s windows, RMS and peak acceleration, maximum "
+        "- Ride metrics: Sperling W (the paper's Eqs. 8-9) over 5 s windows, RMS and peak acceleration, maximum "
         f"displacement. The car body's point is `{body_centre(rows)}` (floor above the centre of gravity); "
         f"`{body_rear(rows)}` is over the last bogie.",
         "",
-        "## Results next to the seed",
+        "## Results next to the paper",
         "",
         f"The one fitted number is the irregularity's amplitude (`track.scale` {track.scale:g}, fitted on the "
-        "single-unit rig to the seed's Fig. 17 body peak, 2.56 m/s^2, by `pmeds-ros run --fit-excitation`); every "
-        "number below is a prediction. 'holds' / 'does not hold' is this sweep's verdict on the seed's statement.",
+        "single-unit rig to the paper's Fig. 17 body peak, 2.56 m/s^2, by `pmeds-ros run --fit-excitation`); every "
+        "number below is a prediction. 'holds' / 'does not hold' is this sweep's verdict on the paper's claim.",
         "",
-        *seed_comparison(rows, track),
+        *paper_comparison(rows, track),
         "",
         "### Against the 95 % intervals over the track realisations",
         "",

@@ -1,4 +1,4 @@
-"""The seed's parameter study as a sweep of graph runs: which runs, where their bags go,
+"""The paper's parameter study as a sweep of graph runs: which runs, where their bags go,
 running them as futures on a Dask distributed cluster, and collecting their final metrics.
 
 One case is one task: its whole node graph runs on the worker's host (LOCALHOST discovery,
@@ -31,7 +31,9 @@ from pmeds_ros.orchestrator import run as run_graph
 from pmeds_ros.physics.electromagnetics.force_tables import load_tables
 from pmeds_ros.physics.simulation.monolithic import build_vehicle
 
-Design = Literal["damped", "undamped"]
+Design = Literal[
+    "damped", "original"
+]  # original: the paper's design, units fixed to their bogies (vehicle.damped=false)
 Load = Literal["empty", "rated", "overload"]
 
 
@@ -47,8 +49,8 @@ class SweepSpec:
     designs: Annotated[list[Design], MinLen(1)]
     duration: Annotated[float, Gt(0)] = 10.0  # s of simulated time per run
     settle_time: float = 1.0  # s left out of the metrics
-    seed: int = 1  # track irregularity seed of the first realisation
-    seeds: Annotated[int, Ge(1)] = 1  # realisations per case (Monte Carlo): seed, seed + 1, ...
+    seed: int = 1  # run.seed (the random-number seed of the track irregularity) of the first realisation
+    realisations: Annotated[int, Ge(1)] = 1  # track realisations per case (Monte Carlo): run.seed = seed, seed + 1, ...
     name: str = "sweep"
 
 
@@ -78,7 +80,7 @@ def load_sweep(path: Path, overrides: list[str] | None = None) -> tuple[SweepSpe
 
 def sweep_runs(spec: SweepSpec, scenario: Path) -> list[SweepRun]:
     runs = []
-    seeds = range(spec.seed, spec.seed + spec.seeds)
+    seeds = range(spec.seed, spec.seed + spec.realisations)
     for seed, speed, load, design in itertools.product(seeds, spec.speeds, spec.loads, spec.designs):
         overrides = (
             f"run.speed={speed!r}",

@@ -17,10 +17,10 @@ from pmeds_ros.physics.ride.metrics import GRADES, PEAK_LIMIT, RMS_LIMIT
 
 Rows = Sequence[dict[str, Any]]
 # the car body's point in the figures is its centre (`point_rows.body_centre`); its rear is drawn dashed in Fig 21
-DESIGN_COLOURS = {"damped": "tab:blue", "undamped": "tab:orange"}
+DESIGN_COLOURS = {"damped": "tab:blue", "original": "tab:orange"}
 LOAD_STYLES = {"empty": ":", "rated": "-", "overload": "--"}
 BOGIE_MARKERS = ("o", "s", "^")  # the bogies of `point_rows.shown_bogies`, front first
-LABELS = {"damped": "optimised (damped)", "undamped": "original"}
+LABELS = {"damped": "optimised (damped)", "original": "original"}
 
 
 def series(rows: Rows, location: str, metric: str, **match: str) -> tuple[np.ndarray, np.ndarray]:

@@ -54,9 +54,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--speed", type=float, default=None, help="forward speed, m/s (same as run.speed=SPEED)")
     parser.add_argument(
-        "--compare-undamped",
+        "--compare-original",
         action="store_true",
-        help="run twice, as configured and with vehicle.damped=false (no damping plates), and print both",
+        help="run twice, as configured (damped) and as the original design (vehicle.damped=false: no damping "
+        "plates), and print both",
+    )
+    parser.add_argument(  # the option's earlier name, kept working
+        "--compare-undamped", dest="compare_original", action="store_true", help=argparse.SUPPRESS
     )
     parser.add_argument(
         "--controller",
@@ -129,8 +133,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def execute(args: argparse.Namespace) -> int:
     if args.rate < 0:
         raise SystemExit("pmeds-ros run: --rate must be >= 0")
-    if args.fit_excitation and args.compare_undamped:
-        raise SystemExit("pmeds-ros run: --fit-excitation fits the damped rig; run --compare-undamped separately")
+    if args.fit_excitation and args.compare_original:
+        raise SystemExit("pmeds-ros run: --fit-excitation fits the damped rig; run --compare-original separately")
     if args.thin_state < 1:
         raise SystemExit("pmeds-ros run: --thin-state must be >= 1 (1: record every block)")
     overrides = list(args.overrides)
@@ -143,8 +147,8 @@ def execute(args: argparse.Namespace) -> int:
     if controller is not None:
         overrides.append(f"run.controller={controller}")
     variants = [("", overrides)]
-    if args.compare_undamped:
-        variants = [("damped", [*overrides, "vehicle.damped=true"]), ("undamped", [*overrides, "vehicle.damped=false"])]
+    if args.compare_original:
+        variants = [("damped", [*overrides, "vehicle.damped=true"]), ("original", [*overrides, "vehicle.damped=false"])]
     code = 0
     for label, variant in variants:
         if label:

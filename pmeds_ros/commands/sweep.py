@@ -1,7 +1,7 @@
-"""`pmeds-ros sweep [SWEEP.yaml]`: the seed's study (speed x load x design x track seed)
+"""`pmeds-ros sweep [SWEEP.yaml]`: the paper's study (speed x load x design x track realisation)
 through the node graph, one case per task on a Dask distributed cluster (an embedded local
-one by default, or --scheduler ADDRESS), resumable; then the figures (seed Figs 21-25) with
-95 % intervals over the seeds, the results tables and a report."""
+one by default, or --scheduler ADDRESS), resumable; then the figures (the paper's Figs 21-25) with
+95 % intervals over the realisations, the results tables and a report."""
 
 from __future__ import annotations
 
@@ -28,12 +28,16 @@ from pmeds_ros.physics.scenario import Scenario
 DEFAULT_SWEEP = CONFIG_DIR / "sweep.yaml"
 
 
-HELP = "the seed's study: speed x load x design x seeds through the graph on a Dask cluster; figures and report"
+HELP = (
+    "the paper's study: speed x load x design x track realisations through the graph on a Dask cluster; "
+    "figures and report"
+)
 DESCRIPTION = (
     "Run every case of the sweep file through the node graph, one case per Dask task (each case's graph on "
     "one worker's host, in a ROS domain of its own there); a case whose bag is complete is skipped. Without "
-    "--scheduler an embedded local cluster of --workers processes runs them. With `seeds: N` every case runs "
-    "over N track realisations and the results carry 95 % Student-t intervals. Then the seed's figure families "
+    "--scheduler an embedded local cluster of --workers processes runs them. With `realisations: N` every case runs "
+    "over N track realisations (run.seed = seed, seed + 1, ...) and the results carry 95 % Student-t "
+    "intervals. Then the paper's figure families "
     "(Figs 21-25) as PNG, the tables and report.md. Workers write the bags to --out, which must be the same "
     "(shared) path on every worker's host."
 )
@@ -91,7 +95,9 @@ def execute(args: argparse.Namespace) -> int:
     rows = collect(runs, bag_dir)
     means = case_means(rows)
     out.mkdir(parents=True, exist_ok=True)
-    written = write_tables(means, out / "results", f"Sweep {spec.name}: mean over the seeds, 95 % interval, per case")
+    written = write_tables(
+        means, out / "results", f"Sweep {spec.name}: mean over the track realisations, 95 % interval, per case"
+    )
     written += write_tables(rows, out / "runs", f"Sweep {spec.name}: final metrics of every run and point")
     written += all_figures(means, out)
     config = next(m for _, _, m in read_messages(bag_dir / runs[0].name, [RUN_CONFIG.path]))

@@ -2,7 +2,7 @@
 
 A command is one force per magnet unit (N, + pushing the magnet up), acting between the
 magnet and the body that carries its damping plates (the reaction acts on that body);
-the undamped design, whose units are fixed to their bogies, has no such actuator.
+the original design, whose units are fixed to their bogies, has no such actuator.
 """
 
 from __future__ import annotations

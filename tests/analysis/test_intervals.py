@@ -50,7 +50,7 @@ def rows_of(w_damped: float, w_orig: float, spread: float, seeds: int = 3) -> li
     rows = []
     loads = {"empty": -0.2, "rated": 0.0, "overload": 0.2}
     for seed, speed, (load, dl), design in itertools.product(
-        track, (50.0, 110.0), loads.items(), ("damped", "undamped")
+        track, (50.0, 110.0), loads.items(), ("damped", "original")
     ):
         base = (w_damped if design == "damped" else w_orig) + track[seed] + 0.004 * speed
         for location in ("body_centre", "body_rear", "bogie1", "bogie4", "bogie8"):
@@ -77,7 +77,7 @@ def test_claims_against_the_intervals_on_constructed_seeds() -> None:
     assert good["Fig. 21: the damped car body rides better than the original (W)"].startswith("holds")
     assert good["Fig. 22: the plates lower bogie1's RMS"].startswith("holds")
     assert good["Fig. 21: the original's peak acceleration grows with speed"] == "holds within the interval"
-    assert good["Fig. 23: bogie displacement falls with speed"] == "holds within the interval"
+    assert good["Fig. 23: bogie displacement falls with speed (bogie1)"] == "holds within the interval"
     assert good["Fig. 24: more payload, lower car body W (overload against rated)"].startswith("holds")
     assert good["Fig. 25: less mass, lower bogie RMS (empty against rated)"].startswith("holds")
     bad = verdicts(rows_of(2.9, 2.7, spread=0.05))

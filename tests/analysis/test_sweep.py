@@ -22,7 +22,7 @@ def test_small_sweep_end_to_end_and_resumes(tmp_path: Path) -> None:
     assert result.returncode == 0, result.stdout + result.stderr
     assert "4 runs made on 1 host(s)" in result.stdout and "0 complete from before" in result.stdout
     report = (tmp_path / "report.md").read_text()
-    assert "Results next to the seed" in report and "fig21_car_body_vs_speed.png" in report
+    assert "Results next to the paper" in report and "fig21_car_body_vs_speed.png" in report
     for n in (21, 22, 23, 24, 25):
         assert len(list(tmp_path.glob(f"fig{n}_*.png"))) == 1
     with (tmp_path / "results.csv").open() as f:
@@ -34,7 +34,7 @@ def test_small_sweep_end_to_end_and_resumes(tmp_path: Path) -> None:
             for r in rows
             if r["speed"] == speed and r["location"] == "bogie1"
         }
-        assert rms["damped"] < rms["undamped"]  # seed Fig. 22
+        assert rms["damped"] < rms["original"]  # seed Fig. 22
     again = cli(*args, "--out", str(tmp_path), "--quiet")
     assert again.returncode == 0 and "0 runs made on 0 host(s)" in again.stdout
     assert "4 complete from before" in again.stdout
@@ -45,12 +45,12 @@ def test_the_sweep_reports_every_seed_statement_with_its_verdict_from_real_runs(
     seed table has a line per statement of Figs 21-25 and Sec. 4.3, and each verdict
     agrees with the rows it came from, recomputed here."""
     from pmeds_ros.analysis.point_rows import role_columns
-    from pmeds_ros.analysis.report import seed_comparison
+    from pmeds_ros.analysis.report import paper_comparison
     from pmeds_ros.physics.simulation.monolithic import build_vehicle, simulate_metrics
 
     rows = []
     scenario = None
-    for speed, load, design in itertools.product((50.0, 110.0), ("empty", "rated"), ("damped", "undamped")):
+    for speed, load, design in itertools.product((50.0, 110.0), ("empty", "rated"), ("damped", "original")):
         overrides = [f"run.speed={speed}", f"vehicle.load={load}", f"vehicle.damped={design == 'damped'}"]
         scenario = load_scenario(CONFIG_DIR / "vehicle.yaml", [*overrides, "run.duration=3", "run.settle_time=0.5"])[0]
         tables = load_tables(scenario.electromagnetics)
@@ -59,7 +59,7 @@ def test_the_sweep_reports_every_seed_statement_with_its_verdict_from_real_runs(
             role = role_columns(points[location].role)
             rows.append({"speed": speed, "load": load, "design": design, "location": location, **role, **vars(m)})
     assert scenario is not None
-    lines = seed_comparison(rows, scenario.track)[0].splitlines()
+    lines = paper_comparison(rows, scenario.track)[0].splitlines()
     by_claim = {line.split(" | ")[0].lstrip("| "): line for line in lines[2:]}
     assert len(by_claim) == 13
     for line in by_claim.values():
@@ -72,14 +72,16 @@ def test_the_sweep_reports_every_seed_statement_with_its_verdict_from_real_runs(
         return float(r[metric])
 
     w = [value(v, "rated", "damped", "body_centre", "sperling_vertical") for v in (50.0, 110.0)]
-    fig21 = by_claim["Fig. 21: damped car body W < 2.5 at every speed (rated)"]
+    fig21 = by_claim["Fig. 21: damped car body W < 2.5 at every speed"]
     assert ("does not hold" not in fig21) == (max(w) < 2.5)
     better = all(
         value(v, "rated", "damped", "body_centre", "sperling_vertical")
-        < value(v, "rated", "undamped", "body_centre", "sperling_vertical")
+        < value(v, "rated", "original", "body_centre", "sperling_vertical")
         for v in (50.0, 110.0)
     )
-    assert ("does not hold" not in by_claim["Fig. 21: the damped car body rides better than the original"]) == better
+    assert (
+        "does not hold" not in by_claim["Fig. 21: the damped car body rides better than the original (W)"]
+    ) == better
     lighter = all(
         value(v, "empty", "damped", "bogie1", "rms_vertical_acceleration")
         < value(v, "rated", "damped", "bogie1", "rms_vertical_acceleration")
@@ -87,4 +89,6 @@ def test_the_sweep_reports_every_seed_statement_with_its_verdict_from_real_runs(
     )
     assert ("does not hold" not in by_claim["Fig. 25: less mass, lower bogie RMS"]) == lighter
     rms = [value(v, "rated", "damped", "body_centre", "rms_vertical_acceleration") for v in (50.0, 110.0)]
-    assert f"{min(rms) / 0.02:.2g} to {max(rms) / 0.02:.2g}" in by_claim["Fig. 21: damped car body RMS"]
+    assert (
+        f"{min(rms) / 0.02:.2g} to {max(rms) / 0.02:.2g}" in by_claim["Fig. 21: damped car body RMS about 0.02 m/s^2"]
+    )

@@ -174,13 +174,13 @@ def test_a_second_sweep_into_the_same_folder_is_refused(tmp_path: Path) -> None:
     assert all(bag_problem(p) is None for p in (tmp_path / "runs").iterdir() if p.suffix != ".run")
 
 
-def test_ctrl_c_ends_compare_undamped_entirely(tmp_path: Path) -> None:
-    run, domain = start_run("--compare-undamped", "run.duration=9", "--rate", "0.5", "--bag-dir", str(tmp_path))
+def test_ctrl_c_ends_compare_original_entirely(tmp_path: Path) -> None:
+    run, domain = start_run("--compare-original", "run.duration=9", "--rate", "0.5", "--bag-dir", str(tmp_path))
     wait_for_step(domain, run, 100)
     run.send_signal(signal.SIGINT)
     out, err = run.communicate(timeout=120)
     assert run.returncode == 130, out + err
-    assert "== undamped" not in out  # the second run never starts
+    assert "== original" not in out  # the second run never starts
 
 
 def test_overrides_may_follow_options(tmp_path: Path) -> None:

@@ -1,6 +1,6 @@
 """The single magnet-unit rig of seed Section 4.1 and Table 4: one magnet unit under an
 equivalent body, joined by the load-bearing spring and the end-field damping plates (the
-damped design), or with the magnet fixed to the body (the original, undamped design)."""
+damped design), or with the magnet fixed to the body (the original design)."""
 
 from __future__ import annotations
 
