@@ -45,6 +45,7 @@ def summary(metrics: Metrics, points: Mapping[str, MeasuringPoint]) -> str:
             f"{m['weighted_rms_vertical']:7.4f} {m['sperling_lateral']:6.3f} {m['rms_lateral_acceleration']:7.4f}"
         )
     lines.append(
-        f"(accelerations in m/s^2; car-body limits, seed Sec. 4.3: peak < {PEAK_LIMIT} m/s^2, RMS < {RMS_LIMIT} m/s^2)"
+        f"(accelerations in m/s^2; car-body limits, the paper's Sec. 4.3: peak < {PEAK_LIMIT} m/s^2, "
+        f"RMS < {RMS_LIMIT} m/s^2)"
     )
     return "\n".join(lines)

@@ -1,4 +1,4 @@
-"""The seed's figure families from a sweep's rows: Figs 21-25 as PNG."""
+"""The paper's figure families from a sweep's rows: Figs 21-25 as PNG."""
 
 from __future__ import annotations
 
@@ -81,7 +81,7 @@ def fig21(rows: Rows, directory: Path) -> Path:
         ax.set_xlabel("speed, m/s")
         ax.grid(True, alpha=0.3)
     axes[0].legend(fontsize=6)
-    fig.suptitle(f"Car body at varying speeds, {load} load (cf. seed Fig. 21)", fontsize=10)
+    fig.suptitle(f"Car body at varying speeds, {load} load (cf. the paper's Fig. 21)", fontsize=10)
     return _save(fig, directory / "fig21_car_body_vs_speed.png")
 
 
@@ -119,14 +119,17 @@ def fig22(rows: Rows, directory: Path) -> Path:
         ("peak_vertical_acceleration", "peak vertical acceleration, m/s^2"),
     ]
     return _bogie_figure(
-        rows, metrics, "Bogies 1, 4, 8 at varying speeds (cf. seed Fig. 22)", directory / "fig22_bogies_vs_speed.png"
+        rows,
+        metrics,
+        "Bogies 1, 4, 8 at varying speeds (cf. the paper's Fig. 22)",
+        directory / "fig22_bogies_vs_speed.png",
     )
 
 
 def fig23(rows: Rows, directory: Path) -> Path:
     metrics = [("max_vertical_displacement", "maximum vertical displacement, mm")]
     return _bogie_figure(
-        rows, metrics, "Bogie displacement (cf. seed Fig. 23)", directory / "fig23_bogie_displacement.png", 1e3
+        rows, metrics, "Bogie displacement (cf. the paper's Fig. 23)", directory / "fig23_bogie_displacement.png", 1e3
     )
 
 
@@ -176,7 +179,7 @@ def fig24(rows: Rows, directory: Path) -> Path:
         rows,
         [body_centre(rows)],
         metrics,
-        "Car body under varying loads (cf. seed Fig. 24)",
+        "Car body under varying loads (cf. the paper's Fig. 24)",
         directory / "fig24_car_body_loads.png",
     )
 
@@ -187,7 +190,7 @@ def fig25(rows: Rows, directory: Path) -> Path:
         rows,
         [shown_bogies(rows)[0], shown_bogies(rows)[-1]],
         metrics,
-        "Bogies 1 and 8 under varying loads (cf. seed Fig. 25)",
+        "Bogies 1 and 8 under varying loads (cf. the paper's Fig. 25)",
         directory / "fig25_bogie_loads.png",
     )
 
