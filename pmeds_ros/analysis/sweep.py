@@ -1,4 +1,4 @@
-"""The seed's parameter study as a sweep of graph runs: which runs, where their bags go,
+"""The paper's parameter study as a sweep of graph runs: which runs, where their bags go,
 running them as futures on a Dask distributed cluster, and collecting their final metrics.
 
 One case is one task: its whole node graph runs on the worker's host (LOCALHOST discovery,
@@ -23,12 +23,17 @@ from typing import IO, Annotated, Any, ClassVar, Literal
 from annotated_types import Ge, Gt, MinLen
 from distributed import Client, as_completed
 
+from pmeds_ros.analysis.point_rows import role_columns
 from pmeds_ros.bagio import bag_complete, bag_problem, final_metrics
 from pmeds_ros.config import apply_override, load_scenario, read_yaml, validate
 from pmeds_ros.orchestrator import RunOptions, run_files
 from pmeds_ros.orchestrator import run as run_graph
+from pmeds_ros.physics.electromagnetics.force_tables import load_tables
+from pmeds_ros.physics.simulation.block_step import build_vehicle
 
-Design = Literal["damped", "undamped"]
+Design = Literal[
+    "damped", "original"
+]  # original: the paper's design, units fixed to their bogies (vehicle.damped=false)
 Load = Literal["empty", "rated", "overload"]
 
 
@@ -44,8 +49,8 @@ class SweepSpec:
     designs: Annotated[list[Design], MinLen(1)]
     duration: Annotated[float, Gt(0)] = 10.0  # s of simulated time per run
     settle_time: float = 1.0  # s left out of the metrics
-    seed: int = 1  # track irregularity seed of the first realisation
-    seeds: Annotated[int, Ge(1)] = 1  # realisations per case (Monte Carlo): seed, seed + 1, ...
+    seed: int = 1  # run.seed (the random-number seed of the track irregularity) of the first realisation
+    realisations: Annotated[int, Ge(1)] = 1  # track realisations per case (Monte Carlo): run.seed = seed, seed + 1, ...
     name: str = "sweep"
 
 
@@ -75,7 +80,7 @@ def load_sweep(path: Path, overrides: list[str] | None = None) -> tuple[SweepSpe
 
 def sweep_runs(spec: SweepSpec, scenario: Path) -> list[SweepRun]:
     runs = []
-    seeds = range(spec.seed, spec.seed + spec.seeds)
+    seeds = range(spec.seed, spec.seed + spec.realisations)
     for seed, speed, load, design in itertools.product(seeds, spec.speeds, spec.loads, spec.designs):
         overrides = (
             f"run.speed={speed!r}",
@@ -171,12 +176,30 @@ def execute_sweep(
     return results, len(runs) - len(todo)
 
 
+def point_roles(run: SweepRun) -> dict[str, dict[str, Any]]:
+    """location -> role columns (`point_rows.role_columns`) of the vehicle of a run's scenario.
+    Every run of a sweep has the same points and roles (speed, load and design change masses
+    and degrees of freedom, not the measuring points), so one vehicle serves the sweep."""
+    scenario, _ = load_scenario(run.scenario, list(run.overrides))
+    vehicle = build_vehicle(scenario, load_tables(scenario.electromagnetics))
+    return {name: role_columns(p.role) for name, p in vehicle.measuring_points.items()}
+
+
 def collect(runs: list[SweepRun], bag_dir: Path) -> list[dict[str, Any]]:
-    """One row per run and measuring point with the run's final metrics."""
+    """One row per run and measuring point with the point's role columns and the run's final metrics."""
     rows: list[dict[str, Any]] = []
+    roles = point_roles(runs[0]) if runs else {}
     for r in runs:
         for location, metrics in final_metrics(bag_dir / r.name).items():
             rows.append(
-                {"speed": r.speed, "load": r.load, "design": r.design, "seed": r.seed, "location": location, **metrics}
+                {
+                    "speed": r.speed,
+                    "load": r.load,
+                    "design": r.design,
+                    "seed": r.seed,
+                    "location": location,
+                    **roles[location],
+                    **metrics,
+                }
             )
     return rows

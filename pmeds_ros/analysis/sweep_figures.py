@@ -1,4 +1,4 @@
-"""The seed's figure families from a sweep's rows: Figs 21-25 as PNG."""
+"""The paper's figure families from a sweep's rows: Figs 21-25 as PNG."""
 
 from __future__ import annotations
 
@@ -12,14 +12,15 @@ matplotlib.use("Agg")  # files only; no display needed
 import matplotlib.pyplot as plt
 import numpy as np
 
+from pmeds_ros.analysis.point_rows import body_centre, body_rear, shown_bogies
 from pmeds_ros.physics.ride.metrics import GRADES, PEAK_LIMIT, RMS_LIMIT
 
 Rows = Sequence[dict[str, Any]]
-BODY = "body_centre"  # the car body's point in the figures; body_rear is drawn dashed in Fig 21
-DESIGN_COLOURS = {"damped": "tab:blue", "undamped": "tab:orange"}
+# the car body's point in the figures is its centre (`point_rows.body_centre`); its rear is drawn dashed in Fig 21
+DESIGN_COLOURS = {"damped": "tab:blue", "original": "tab:orange"}
 LOAD_STYLES = {"empty": ":", "rated": "-", "overload": "--"}
-BOGIE_MARKERS = {"bogie1": "o", "bogie4": "s", "bogie8": "^"}
-LABELS = {"damped": "optimised (damped)", "undamped": "original"}
+BOGIE_MARKERS = ("o", "s", "^")  # the bogies of `point_rows.shown_bogies`, front first
+LABELS = {"damped": "optimised (damped)", "original": "original"}
 
 
 def series(rows: Rows, location: str, metric: str, **match: str) -> tuple[np.ndarray, np.ndarray]:
@@ -62,7 +63,7 @@ def fig21(rows: Rows, directory: Path) -> Path:
     load = main_load(rows)
     fig, axes = plt.subplots(1, 3, figsize=(13, 4), dpi=100)
     for design, colour in DESIGN_COLOURS.items():
-        for point, style in ((BODY, "-"), ("body_rear", "--")):
+        for point, style in ((body_centre(rows), "-"), (body_rear(rows), "--")):
             for ax, metric in zip(
                 axes, ("sperling_vertical", "rms_vertical_acceleration", "peak_vertical_acceleration"), strict=True
             ):
@@ -80,7 +81,7 @@ def fig21(rows: Rows, directory: Path) -> Path:
         ax.set_xlabel("speed, m/s")
         ax.grid(True, alpha=0.3)
     axes[0].legend(fontsize=6)
-    fig.suptitle(f"Car body at varying speeds, {load} load (cf. seed Fig. 21)", fontsize=10)
+    fig.suptitle(f"Car body at varying speeds, {load} load (cf. the paper's Fig. 21)", fontsize=10)
     return _save(fig, directory / "fig21_car_body_vs_speed.png")
 
 
@@ -89,7 +90,7 @@ def _bogie_figure(rows: Rows, metrics: Sequence[tuple[str, str]], title: str, pa
     fig, axes = plt.subplots(1, len(metrics), figsize=(5.5 * len(metrics), 4), dpi=100, squeeze=False)
     for ax, (metric, label) in zip(axes[0], metrics, strict=True):
         for design, colour in DESIGN_COLOURS.items():
-            for bogie, marker in BOGIE_MARKERS.items():
+            for bogie, marker in zip(shown_bogies(rows), BOGIE_MARKERS, strict=False):
                 label = f"{LABELS[design]}, {bogie}"
                 draw(
                     ax,
@@ -118,14 +119,17 @@ def fig22(rows: Rows, directory: Path) -> Path:
         ("peak_vertical_acceleration", "peak vertical acceleration, m/s^2"),
     ]
     return _bogie_figure(
-        rows, metrics, "Bogies 1, 4, 8 at varying speeds (cf. seed Fig. 22)", directory / "fig22_bogies_vs_speed.png"
+        rows,
+        metrics,
+        "Bogies 1, 4, 8 at varying speeds (cf. the paper's Fig. 22)",
+        directory / "fig22_bogies_vs_speed.png",
     )
 
 
 def fig23(rows: Rows, directory: Path) -> Path:
     metrics = [("max_vertical_displacement", "maximum vertical displacement, mm")]
     return _bogie_figure(
-        rows, metrics, "Bogie displacement (cf. seed Fig. 23)", directory / "fig23_bogie_displacement.png", 1e3
+        rows, metrics, "Bogie displacement (cf. the paper's Fig. 23)", directory / "fig23_bogie_displacement.png", 1e3
     )
 
 
@@ -172,7 +176,11 @@ def fig24(rows: Rows, directory: Path) -> Path:
         ("peak_vertical_acceleration", "peak, m/s^2"),
     ]
     return _load_figure(
-        rows, [BODY], metrics, "Car body under varying loads (cf. seed Fig. 24)", directory / "fig24_car_body_loads.png"
+        rows,
+        [body_centre(rows)],
+        metrics,
+        "Car body under varying loads (cf. the paper's Fig. 24)",
+        directory / "fig24_car_body_loads.png",
     )
 
 
@@ -180,9 +188,9 @@ def fig25(rows: Rows, directory: Path) -> Path:
     metrics = [("rms_vertical_acceleration", "RMS, m/s^2"), ("peak_vertical_acceleration", "peak, m/s^2")]
     return _load_figure(
         rows,
-        ["bogie1", "bogie8"],
+        [shown_bogies(rows)[0], shown_bogies(rows)[-1]],
         metrics,
-        "Bogies 1 and 8 under varying loads (cf. seed Fig. 25)",
+        "Bogies 1 and 8 under varying loads (cf. the paper's Fig. 25)",
         directory / "fig25_bogie_loads.png",
     )
 

@@ -5,11 +5,13 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from pmeds_ros.analysis.summary import summary
 from pmeds_ros.config import DEFAULT_SCENARIO, load_scenario
 from pmeds_ros.interface.exit_codes import ExitCode
 from pmeds_ros.interface.topics import CONTROL_COMMAND, MARKERS, NAMESPACE
-from pmeds_ros.orchestrator import RunError, RunOptions, run, summary
+from pmeds_ros.orchestrator import RunError, RunOptions, run
 from pmeds_ros.physics.scenario import Scenario
+from pmeds_ros.physics.vehicles.vehicle import MeasuringPoint
 
 HELP = "run a scenario through the ROS 2 node graph and record it to bags/<name>/"
 DESCRIPTION = (
@@ -52,9 +54,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--speed", type=float, default=None, help="forward speed, m/s (same as run.speed=SPEED)")
     parser.add_argument(
-        "--compare-undamped",
+        "--compare-original",
         action="store_true",
-        help="run twice, as configured and with vehicle.damped=false (no damping plates), and print both",
+        help="run twice, as configured (damped) and as the original design (vehicle.damped=false: no damping "
+        "plates), and print both",
+    )
+    parser.add_argument(  # the option's earlier name, kept working
+        "--compare-undamped", dest="compare_original", action="store_true", help=argparse.SUPPRESS
     )
     parser.add_argument(
         "--controller",
@@ -127,8 +133,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def execute(args: argparse.Namespace) -> int:
     if args.rate < 0:
         raise SystemExit("pmeds-ros run: --rate must be >= 0")
-    if args.fit_excitation and args.compare_undamped:
-        raise SystemExit("pmeds-ros run: --fit-excitation fits the damped rig; run --compare-undamped separately")
+    if args.fit_excitation and args.compare_original:
+        raise SystemExit("pmeds-ros run: --fit-excitation fits the damped rig; run --compare-original separately")
     if args.thin_state < 1:
         raise SystemExit("pmeds-ros run: --thin-state must be >= 1 (1: record every block)")
     overrides = list(args.overrides)
@@ -141,8 +147,8 @@ def execute(args: argparse.Namespace) -> int:
     if controller is not None:
         overrides.append(f"run.controller={controller}")
     variants = [("", overrides)]
-    if args.compare_undamped:
-        variants = [("damped", [*overrides, "vehicle.damped=true"]), ("undamped", [*overrides, "vehicle.damped=false"])]
+    if args.compare_original:
+        variants = [("damped", [*overrides, "vehicle.damped=true"]), ("original", [*overrides, "vehicle.damped=false"])]
     code = 0
     for label, variant in variants:
         if label:
@@ -190,10 +196,18 @@ def run_variant(args: argparse.Namespace, overrides: list[str], label: str) -> i
         print("\npmeds-ros run: interrupted; nodes stopped, the bag holds what was recorded")
         return ExitCode.INTERRUPTED
     print(f"bag: {report.bag} (domain {report.domain_id}, {report.wall_time:.1f} s wall)")
-    print(summary(report))
+    print(summary(report.metrics, measuring_points(scenario)))
     if args.fit_excitation:
         print_seed_comparison(report.metrics)
     return 0
+
+
+def measuring_points(scenario: Scenario) -> dict[str, MeasuringPoint]:
+    """The measuring points (with their roles) of the scenario's vehicle, built as the nodes built it."""
+    from pmeds_ros.physics.electromagnetics.force_tables import load_tables
+    from pmeds_ros.physics.simulation.block_step import build_vehicle
+
+    return build_vehicle(scenario, load_tables(scenario.electromagnetics)).measuring_points
 
 
 def fitted_scale(scenario: Scenario) -> float:

@@ -16,7 +16,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from enum import Enum
 
-from pmeds_ros.interface.topics import MARKERS, TOPICS, VEHICLE_STATE, Topic, accel_topics
+from pmeds_ros.interface.topics import MARKERS, TOPICS, VEHICLE_STATE, Topic, accel_topic
 
 
 @dataclass(frozen=True)
@@ -60,7 +60,7 @@ class Param:
 class RunFacts:
     """What a node's topics may depend on, known before any node starts."""
 
-    measuring_points: tuple[str, ...]  # the vehicle's, in its order
+    body_points: tuple[str, ...]  # the vehicle's car-body measuring points (by role), in its order
 
 
 # every node's: see nodes.base.RigNode
@@ -109,7 +109,7 @@ class NodeSpec:
 
 def scene_topics(facts: RunFacts) -> tuple[Topic, ...]:
     """The scene's markers and one acceleration topic per car-body measuring point."""
-    return (MARKERS, *accel_topics(list(facts.measuring_points)))
+    return (MARKERS, *(accel_topic(p) for p in facts.body_points))
 
 
 NODES: tuple[NodeSpec, ...] = (

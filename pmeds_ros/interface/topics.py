@@ -175,16 +175,6 @@ def accel_topic(point: str) -> Topic:
     )
 
 
-def body_points(names: list[str]) -> list[str]:
-    """The car-body measuring points among a vehicle's (names starting with 'body')."""
-    return [n for n in names if n.startswith("body")]
-
-
-def accel_topics(measuring_points: list[str]) -> tuple[Topic, ...]:
-    """The scene's per-point topics of a vehicle with these measuring points."""
-    return tuple(accel_topic(p) for p in body_points(measuring_points))
-
-
 CONSUMER_PROGRESS = Topic(
     "consumer_progress",
     "pmeds_msgs/msg/ConsumerProgress",

@@ -21,8 +21,8 @@ from visualization_msgs.msg import Marker, MarkerArray
 from pmeds_ros.interface.continuity import DataLossError, StepSequence
 from pmeds_ros.interface.convert import values
 from pmeds_ros.interface.exit_codes import ExitCode
-from pmeds_ros.interface.scene import Box, scene_boxes
-from pmeds_ros.interface.topics import FRAME, MARKERS, VEHICLE_STATE, accel_topic, body_points
+from pmeds_ros.interface.scene import Box, body_points, scene_boxes
+from pmeds_ros.interface.topics import FRAME, MARKERS, VEHICLE_STATE, accel_topic
 from pmeds_ros.nodes.base import ProgressReporter, RigNode, stamp
 from pmeds_ros.nodes.context import load_context
 from pmeds_ros.nodes.runtime import run_node
@@ -54,7 +54,7 @@ class SceneNode(RigNode):
         self.unit_size = np.array([array.n_blocks * array.block_length, array.width, array.thickness])
         vehicle = self.ctx.vehicle
         self.n = vehicle.n_dof
-        self.points = {p: vehicle.measuring_points[p] for p in body_points(list(vehicle.measuring_points))}
+        self.points = {p: vehicle.measuring_points[p] for p in body_points(vehicle.measuring_points)}
         self.pub_markers = self.advertise(MARKERS)
         self.pub_accel = {p: self.advertise(accel_topic(p)) for p in self.points}
         self.accel_msg = {p: AccelStamped() for p in self.points}  # reused: publish serialises at once

@@ -13,7 +13,9 @@ import pytest
 from scipy import stats
 
 from pmeds_ros.analysis.intervals import case_means, half_width, interval_claims
+from pmeds_ros.analysis.point_rows import role_columns
 from pmeds_ros.physics.ride.metrics import METRIC_FIELDS
+from pmeds_ros.physics.vehicles.vehicle import Part, PointRole
 
 
 def test_half_width_is_students_t_interval() -> None:
@@ -32,6 +34,13 @@ def test_the_interval_covers_the_true_mean_95_percent_of_the_time() -> None:
     assert covered / trials == pytest.approx(0.95, abs=0.015)
 
 
+ROLES = {  # the role columns (`point_rows.role_columns`) of the car's points in these rows
+    "body_centre": role_columns(PointRole(Part.CAR_BODY, place="centre")),
+    "body_rear": role_columns(PointRole(Part.CAR_BODY, place="rear")),
+    **{f"bogie{b}": role_columns(PointRole(Part.BOGIE, bogie=b)) for b in (1, 4, 8)},
+}
+
+
 def rows_of(w_damped: float, w_orig: float, spread: float, seeds: int = 3) -> list[dict[str, object]]:
     """Per-seed rows of a two-speed, three-load study in which every metric is `w_damped`
     (damped) or `w_orig` (original) plus a seed's common track effect (the same for both
@@ -41,7 +50,7 @@ def rows_of(w_damped: float, w_orig: float, spread: float, seeds: int = 3) -> li
     rows = []
     loads = {"empty": -0.2, "rated": 0.0, "overload": 0.2}
     for seed, speed, (load, dl), design in itertools.product(
-        track, (50.0, 110.0), loads.items(), ("damped", "undamped")
+        track, (50.0, 110.0), loads.items(), ("damped", "original")
     ):
         base = (w_damped if design == "damped" else w_orig) + track[seed] + 0.004 * speed
         for location in ("body_centre", "body_rear", "bogie1", "bogie4", "bogie8"):
@@ -50,7 +59,10 @@ def rows_of(w_damped: float, w_orig: float, spread: float, seeds: int = 3) -> li
             metrics["max_vertical_displacement"] = 0.002 - 1e-6 * speed
             metrics["rms_vertical_acceleration"] = value / 100.0
             metrics["peak_vertical_acceleration"] = value / 10.0
-            rows.append({"speed": speed, "load": load, "design": design, "seed": seed, "location": location, **metrics})
+            role = ROLES[location]
+            rows.append(
+                {"speed": speed, "load": load, "design": design, "seed": seed, "location": location, **role, **metrics}
+            )
     return rows
 
 
@@ -65,7 +77,7 @@ def test_claims_against_the_intervals_on_constructed_seeds() -> None:
     assert good["Fig. 21: the damped car body rides better than the original (W)"].startswith("holds")
     assert good["Fig. 22: the plates lower bogie1's RMS"].startswith("holds")
     assert good["Fig. 21: the original's peak acceleration grows with speed"] == "holds within the interval"
-    assert good["Fig. 23: bogie displacement falls with speed"] == "holds within the interval"
+    assert good["Fig. 23: bogie displacement falls with speed (bogie1)"] == "holds within the interval"
     assert good["Fig. 24: more payload, lower car body W (overload against rated)"].startswith("holds")
     assert good["Fig. 25: less mass, lower bogie RMS (empty against rated)"].startswith("holds")
     bad = verdicts(rows_of(2.9, 2.7, spread=0.05))
