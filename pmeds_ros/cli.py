@@ -8,7 +8,7 @@ import signal
 import sys
 
 from pmeds_ros.commands import COMMANDS
-from pmeds_ros.config import ConfigError
+from pmeds_ros.errors import RigError, error_line
 from pmeds_ros.interface.exit_codes import ExitCode
 
 
@@ -61,13 +61,9 @@ def main(argv: list[str] | None = None) -> int:
     args = parse(parser, argv)
     try:
         code: int = args.func(args)
-    except ConfigError as exc:
-        text = str(exc)
-        if "\n" in text:
-            print("pmeds-ros: configuration errors:\n" + text, file=sys.stderr)
-        else:
-            print(f"pmeds-ros: configuration error: {text}", file=sys.stderr)
-        return ExitCode.CONFIGURATION
+    except RigError as exc:  # the one place a command's error becomes a message and a status
+        print(error_line(exc, "pmeds-ros"), file=sys.stderr)
+        return exc.exit_code
     except KeyboardInterrupt:
         print("pmeds-ros: interrupted", file=sys.stderr)
         return ExitCode.INTERRUPTED

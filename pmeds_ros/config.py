@@ -13,6 +13,7 @@ from typing import Any, TypeVar
 import yaml
 from pydantic import TypeAdapter, ValidationError
 
+from pmeds_ros.errors import ConfigurationError
 from pmeds_ros.physics.electromagnetics.model import Electromagnetics
 from pmeds_ros.physics.scenario import Scenario
 
@@ -22,7 +23,7 @@ CONFIG_DIR = Path(__file__).resolve().parent.parent / "config"
 DEFAULT_ELECTROMAGNETICS = CONFIG_DIR / "electromagnetics.yaml"
 
 
-class ConfigError(ValueError):
+class ConfigError(ConfigurationError, ValueError):
     """A configuration file that cannot be used; the message says where and why."""
 
 

@@ -25,6 +25,7 @@ from typing import IO, Any
 import yaml
 
 from pmeds_ros.bagio import final_metrics
+from pmeds_ros.errors import RigError
 from pmeds_ros.interface import status
 from pmeds_ros.interface.exit_codes import ExitCode
 from pmeds_ros.interface.nodes import BY_NAME, NODES
@@ -38,7 +39,7 @@ from pmeds_ros.preflight import RunPlace, check_run
 DOMAIN_RANGE = range(1, 102)  # ROS 2 domain IDs that map to valid ports on Linux
 
 
-class RunError(RuntimeError):
+class RunError(RigError):
     """A run that could not start or did not finish; the message says which node and why."""
 
 

@@ -13,6 +13,7 @@ Run one role: python -m pmeds_ros.benchmarks.bare_chain ROLE N_STEPS N_DOF N_UNI
 
 from __future__ import annotations
 
+import argparse
 import sys
 import time
 from typing import Any
@@ -45,6 +46,9 @@ def _filled(msg: object, fields: list[str], n: int) -> object:
     for name in fields:
         setattr(msg, name, pack(np.full(n, 0.01)))
     return msg
+
+
+ROLES = ("dynamics", "track", "forces", "sink", "metrics")
 
 
 def run_role(role: str, n_steps: int, n_dof: int, n_units: int, span: int, block: int = 1) -> int:
@@ -177,7 +181,7 @@ def run_role(role: str, n_steps: int, n_dof: int, n_units: int, span: int, block
         elif role == "metrics":
             subs.append(node.create_subscription(VehicleState, VEHICLE_STATE, lambda msg: None, DATA_QOS))
         else:
-            raise SystemExit(f"unknown role {role}")
+            raise ValueError(f"unknown role {role}; the roles: {', '.join(ROLES)}")
         if subs:
             loop = FastLoop(node, subs)
             while rclpy.ok() and loop.spin_once(0.05):
@@ -191,5 +195,8 @@ def run_role(role: str, n_steps: int, n_dof: int, n_units: int, span: int, block
 
 
 if __name__ == "__main__":
-    role_, numbers = sys.argv[1], [int(a) for a in sys.argv[2:]]
-    sys.exit(run_role(role_, *numbers))
+    cli = argparse.ArgumentParser(description="one role of the bare chain (a bad command line exits 2)")
+    cli.add_argument("role", choices=ROLES)
+    cli.add_argument("numbers", nargs="+", type=int, metavar="N", help="N_STEPS N_DOF N_UNITS SPAN [BLOCK]")
+    parsed = cli.parse_args()
+    sys.exit(run_role(parsed.role, *parsed.numbers))

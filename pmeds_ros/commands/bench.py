@@ -17,6 +17,7 @@ import numpy as np
 
 from pmeds_ros.bagio import read_messages
 from pmeds_ros.benchmarks import endurance, long_runs
+from pmeds_ros.commands.argument_types import positive_seconds
 from pmeds_ros.config import (
     CONFIG_DIR,
     DEFAULT_ELECTROMAGNETICS,
@@ -112,13 +113,6 @@ def machine() -> str:
         f"{platform.node()} {platform.machine()} {os.cpu_count()} cores, "
         f"Python {platform.python_version()}, numpy {np.__version__}"
     )
-
-
-def positive_seconds(text: str) -> float:
-    value = float(text)
-    if not value > 0:
-        raise argparse.ArgumentTypeError(f"{text}: a duration must be > 0 s")
-    return value
 
 
 def execute(args: argparse.Namespace) -> int:

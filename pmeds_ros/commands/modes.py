@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from pmeds_ros.config import DEFAULT_SCENARIO, load_scenario
+from pmeds_ros.commands.scenario_args import add_scenario_arguments, scenario_from_args
 from pmeds_ros.physics.electromagnetics.force_tables import load_tables
 from pmeds_ros.physics.simulation.monolithic import build_vehicle
 from pmeds_ros.physics.vehicles.linear_model import linearise, modes
@@ -23,11 +23,7 @@ DESCRIPTION = (
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument(
-        "scenario", nargs="?", type=Path, default=DEFAULT_SCENARIO, help="scenario YAML (default: %(default)s)"
-    )
-    parser.add_argument("overrides", nargs="*", metavar="KEY=VALUE", help="change any scenario value")
-    parser.add_argument("--speed", type=float, default=None, help="forward speed, m/s (same as run.speed=SPEED)")
+    add_scenario_arguments(parser)
     parser.add_argument(
         "--max-frequency", type=float, default=40.0, help="list modes up to this frequency, Hz (default: %(default)s)"
     )
@@ -36,17 +32,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def execute(args: argparse.Namespace) -> int:
-    overrides = list(args.overrides)
-    if args.speed is not None:
-        overrides.append(f"run.speed={args.speed!r}")
-    scenario, _ = load_scenario(args.scenario, overrides)
+    choice = scenario_from_args(args)
+    scenario = choice.scenario
     tables = load_tables(scenario.electromagnetics)
     vehicle = build_vehicle(scenario, tables)
     model = linearise(vehicle, tables, scenario.run.speed)
     found = modes(model)
     gaps = vehicle.trim_heights * 1e3
     print(
-        f"{args.scenario}: {vehicle.n_dof} DOF, {vehicle.n_units} magnet units, speed {scenario.run.speed:g} m/s; "
+        f"{choice.path}: {vehicle.n_dof} DOF, {vehicle.n_units} magnet units, speed {scenario.run.speed:g} m/s; "
         f"trim gap {gaps.min():.3f}..{gaps.max():.3f} mm, lift {vehicle.trim_lift.min():.0f}.."
         f"{vehicle.trim_lift.max():.0f} N per unit, levitation stiffness {-model.lift_stiffness.mean() / 1e3:.1f} kN/m"
     )

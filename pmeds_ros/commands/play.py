@@ -17,6 +17,8 @@ from typing import Any
 
 from rosbags.rosbag2 import Reader, ReaderError
 
+from pmeds_ros.commands.argument_types import non_negative
+from pmeds_ros.errors import CommandFailedError, UsageError
 from pmeds_ros.interface.exit_codes import ExitCode
 from pmeds_ros.interface.topics import BY_PATH, DATA, RUN_CONFIG
 
@@ -32,7 +34,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("bag", type=Path, help="bag folder written by `pmeds-ros run`")
     parser.add_argument(
         "--rate",
-        type=float,
+        type=non_negative,
         default=1.0,
         help="x real time on the recorded simulated time; 0: as fast as possible (default: %(default)s)",
     )
@@ -57,10 +59,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def execute(args: argparse.Namespace) -> int:
-    if args.rate < 0:
-        raise SystemExit("pmeds-ros play: --rate must be >= 0")
     if not (args.bag / "metadata.yaml").is_file():
-        raise SystemExit(f"pmeds-ros play: {args.bag}: not a rosbag2 bag (no metadata.yaml)")
+        raise CommandFailedError(f"{args.bag}: not a rosbag2 bag (no metadata.yaml)")
     if args.domain_id is not None:
         os.environ["ROS_DOMAIN_ID"] = str(args.domain_id)
     if args.discovery_range is not None:
@@ -81,7 +81,7 @@ def execute(args: argparse.Namespace) -> int:
             ]
             missing = set(args.topics or []) - {c.topic for c in conns}
             if missing:
-                raise SystemExit(f"pmeds-ros play: {args.bag} has no topic {', '.join(sorted(missing))}")
+                raise UsageError(f"{args.bag} has no topic {', '.join(sorted(missing))}")
             pubs = {}
             for c in conns:
                 qos = BY_PATH[c.topic].qos if c.topic in BY_PATH else DATA
@@ -90,9 +90,7 @@ def execute(args: argparse.Namespace) -> int:
             while any(p.get_subscription_count() < args.wait_for_subscribers for p in pubs.values()):
                 if time.monotonic() > deadline:
                     short = [t for t, p in pubs.items() if p.get_subscription_count() < args.wait_for_subscribers]
-                    raise SystemExit(
-                        f"pmeds-ros play: no {args.wait_for_subscribers} subscribers on {', '.join(short)}"
-                    )
+                    raise CommandFailedError(f"no {args.wait_for_subscribers} subscribers on {', '.join(short)}")
                 rclpy.spin_once(node, timeout_sec=0.05)
             start_wall, first = time.perf_counter(), None
             for conn, t, raw in reader.messages(connections=conns):

@@ -5,7 +5,9 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from pmeds_ros.config import DEFAULT_SCENARIO, load_scenario
+from pmeds_ros.commands.argument_types import every_nth, non_negative
+from pmeds_ros.commands.scenario_args import add_scenario_arguments, scenario_from_args
+from pmeds_ros.errors import UsageError
 from pmeds_ros.interface.exit_codes import ExitCode
 from pmeds_ros.interface.topics import CONTROL_COMMAND, MARKERS, NAMESPACE
 from pmeds_ros.orchestrator import RunError, RunOptions, run, summary
@@ -21,18 +23,10 @@ DESCRIPTION = (
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument(
-        "scenario", nargs="?", type=Path, default=DEFAULT_SCENARIO, help="scenario YAML (default: %(default)s)"
-    )
-    parser.add_argument(
-        "overrides",
-        nargs="*",
-        metavar="KEY=VALUE",
-        help="change any scenario value, e.g. run.speed=100 vehicle.damped=false run.duration=5",
-    )
+    add_scenario_arguments(parser)
     parser.add_argument(
         "--rate",
-        type=float,
+        type=non_negative,
         default=0.0,
         help="pace the run at RATE x real time (1: watch it live); default: as fast as possible",
     )
@@ -50,7 +44,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--name", default=None, help="run name, the bag folder's name (default: <run.name>-<date-time>)"
     )
-    parser.add_argument("--speed", type=float, default=None, help="forward speed, m/s (same as run.speed=SPEED)")
     parser.add_argument(
         "--compare-undamped",
         action="store_true",
@@ -105,7 +98,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--thin-state",
-        type=int,
+        type=every_nth,
         default=1,
         metavar="N",
         help="record only the first vehicle_state block of every N in the bag, for long runs (the car's bag is "
@@ -125,24 +118,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def execute(args: argparse.Namespace) -> int:
-    if args.rate < 0:
-        raise SystemExit("pmeds-ros run: --rate must be >= 0")
     if args.fit_excitation and args.compare_undamped:
-        raise SystemExit("pmeds-ros run: --fit-excitation fits the damped rig; run --compare-undamped separately")
-    if args.thin_state < 1:
-        raise SystemExit("pmeds-ros run: --thin-state must be >= 1 (1: record every block)")
-    overrides = list(args.overrides)
-    if "=" in str(args.scenario) and not args.scenario.exists():  # `pmeds-ros run KEY=VALUE ...`
-        overrides.insert(0, str(args.scenario))
-        args.scenario = DEFAULT_SCENARIO
-    if args.speed is not None:
-        overrides.append(f"run.speed={args.speed!r}")
+        raise UsageError("--fit-excitation fits the damped rig; run --compare-undamped separately")
     controller = args.controller or ("lockstep" if args.start_skyhook is not None else None)
-    if controller is not None:
-        overrides.append(f"run.controller={controller}")
-    variants = [("", overrides)]
+    own = [f"run.controller={controller}"] if controller is not None else []
+    variants = [("", own)]
     if args.compare_undamped:
-        variants = [("damped", [*overrides, "vehicle.damped=true"]), ("undamped", [*overrides, "vehicle.damped=false"])]
+        variants = [("damped", [*own, "vehicle.damped=true"]), ("undamped", [*own, "vehicle.damped=false"])]
     code = 0
     for label, variant in variants:
         if label:
@@ -153,12 +135,13 @@ def execute(args: argparse.Namespace) -> int:
     return code
 
 
-def run_variant(args: argparse.Namespace, overrides: list[str], label: str) -> int:
-    scenario, resolved = load_scenario(args.scenario, overrides)
+def run_variant(args: argparse.Namespace, own: list[str], label: str) -> int:
+    """One run of the command line's scenario with the overrides `own` of this variant."""
+    choice = scenario_from_args(args, own)
     if args.fit_excitation:
-        scale = fitted_scale(scenario)
-        overrides = [*overrides, f"track.scale={scale!r}"]
-        scenario, resolved = load_scenario(args.scenario, overrides)
+        scale = fitted_scale(choice.scenario)
+        choice = scenario_from_args(args, [*own, f"track.scale={scale!r}"])
+    scenario, resolved = choice.scenario, choice.resolved
     name = f"{args.name}-{label}" if args.name and label else args.name
     options = RunOptions(
         rate=args.rate,
@@ -178,7 +161,7 @@ def run_variant(args: argparse.Namespace, overrides: list[str], label: str) -> i
     if not args.quiet:
         run_ = scenario.run
         print(
-            f"run: {args.scenario} ({run_.duration:g} s at {run_.speed:g} m/s, step {run_.time_step * 1e3:g} ms, "
+            f"run: {choice.path} ({run_.duration:g} s at {run_.speed:g} m/s, step {run_.time_step * 1e3:g} ms, "
             f"{run_.coupling_steps} per exchange)"
         )
     try:
@@ -202,15 +185,15 @@ def fitted_scale(scenario: Scenario) -> float:
     from pmeds_ros.physics.simulation.fit_excitation import FITTED, SEED_FIG17, fit_excitation
 
     if scenario.vehicle.model != "single_unit":
-        raise SystemExit(
-            "pmeds-ros run: --fit-excitation fits the single-unit rig's body to the seed's Fig. 17; the car takes "
+        raise UsageError(
+            "--fit-excitation fits the single-unit rig's body to the seed's Fig. 17; the car takes "
             "that rig's fitted track.scale (config/vehicle.yaml), so its numbers are predictions: run "
             "`pmeds-ros run --fit-excitation` and set the car's track.scale to the value it prints"
         )
     try:
         fit = fit_excitation(scenario, load_tables(scenario.electromagnetics))
     except ValueError as exc:
-        raise SystemExit(f"pmeds-ros run: --fit-excitation: {exc}") from None
+        raise RunError(f"--fit-excitation: {exc}") from None
     print(
         f"fitted track.scale = {fit.scale:.4g} (monolithic, {fit.iterations} runs): the {FITTED[0]}'s peak "
         f"acceleration equals the seed's Fig. 17 {SEED_FIG17[FITTED]} m/s^2; every other number is a prediction"

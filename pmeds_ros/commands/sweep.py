@@ -20,6 +20,7 @@ from pmeds_ros.analysis.sweep_figures import all_figures
 from pmeds_ros.analysis.tables import write_tables
 from pmeds_ros.bagio import read_messages
 from pmeds_ros.cluster import add_cluster_arguments, study_client
+from pmeds_ros.commands.scenario_args import split_first
 from pmeds_ros.config import CONFIG_DIR, validate
 from pmeds_ros.interface.exit_codes import ExitCode
 from pmeds_ros.interface.topics import RUN_CONFIG
@@ -40,7 +41,7 @@ DESCRIPTION = (
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("sweep", nargs="?", type=Path, default=DEFAULT_SWEEP, help="sweep YAML (default: %(default)s)")
+    parser.add_argument("sweep", nargs="?", default=None, help=f"sweep YAML (default: {DEFAULT_SWEEP})")
     parser.add_argument(
         "overrides", nargs="*", metavar="KEY=VALUE", help="change the sweep, e.g. 'speeds=[50, 60]' duration=2"
     )
@@ -55,11 +56,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def execute(args: argparse.Namespace) -> int:
-    overrides = list(args.overrides)
-    if "=" in str(args.sweep) and not args.sweep.exists():
-        overrides.insert(0, str(args.sweep))
-        args.sweep = DEFAULT_SWEEP
-    spec, scenario = load_sweep(args.sweep, overrides)
+    text, overrides = split_first(args.sweep, args.overrides)  # `pmeds-ros sweep KEY=VALUE ...`
+    spec, scenario = load_sweep(DEFAULT_SWEEP if text is None else Path(text), overrides)
     out = args.out if args.out is not None else Path("bags") / f"sweep-{spec.name}"
     runs = sweep_runs(spec, scenario)
     bag_dir = out / "runs"

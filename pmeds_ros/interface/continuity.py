@@ -4,9 +4,15 @@ leaving a hole that reads as zeros."""
 
 from __future__ import annotations
 
+from pmeds_ros.errors import RigError
+from pmeds_ros.interface.exit_codes import ExitCode
 
-class DataLossError(RuntimeError):
+
+class DataLossError(RigError):
     """Messages of a topic were lost (or came out of order); the message says which steps."""
+
+    exit_code = ExitCode.DATA_LOSS
+    kind = "data loss"
 
 
 class StepSequence:

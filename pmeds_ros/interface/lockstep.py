@@ -25,6 +25,8 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Literal
 
+from pmeds_ros.errors import RigError
+from pmeds_ros.interface.exit_codes import ExitCode
 from pmeds_ros.interface.topics import CONSUMER_PROGRESS, CONTROL_COMMAND, MAGNET_FORCES, TRACK_EXCITATION, Topic
 from pmeds_ros.physics.arrays import FloatArray
 from pmeds_ros.physics.control import CommandRejectedError, check_command
@@ -36,8 +38,11 @@ Controller = Literal["none", "lockstep", "latest"]
 REPORT_AFTER = 1.0  # s wall: a block that waits longer is reported (once per block)
 
 
-class CommandTimeoutError(RuntimeError):
+class CommandTimeoutError(RigError):
     """Lockstep: the controller's command for a block came later than the timeout."""
+
+    exit_code = ExitCode.COMMAND_TIMEOUT
+    kind = "command timeout"
 
 
 class TrackBuffer:

@@ -16,6 +16,7 @@ from typing import Any
 from builtin_interfaces.msg import Time
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.clock import Clock, ClockType
+from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.publisher import Publisher
@@ -23,6 +24,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rclpy.subscription import Subscription
 from rclpy.timer import Timer
 
+from pmeds_ros.errors import RigError, UsageError
 from pmeds_ros.interface.exit_codes import ExitCode
 from pmeds_ros.interface.status import Ready, report
 from pmeds_ros.interface.topics import CONSUMER_PROGRESS, FRAME, NAMESPACE, PROGRESS_BLOCKS, Qos, Topic
@@ -92,6 +94,12 @@ class RigNode(Node):
         """The process's exit status, called once as it stops."""
         return int(ExitCode.INTERRUPTED if interrupted else ExitCode.OK)
 
+    def on_error(self, error: RigError) -> None:
+        """Say why the node stops on `error` (`run_node` then exits with the error class's
+        status, without `on_exit`): a fatal log line; a node that reports its state on a
+        topic reports the failure there too."""
+        self.get_logger().fatal(str(error))
+
     # ---- helpers ------------------------------------------------------------------------------
     def parameter(
         self,
@@ -103,17 +111,21 @@ class RigNode(Node):
         lo: float | None = None,
         hi: float | None = None,
     ) -> Any:
-        """Declare a parameter and return its value. A range (`lo`..`hi`, inclusive) is checked
-        here too, since overrides given at start-up bypass the descriptor's range."""
+        """Declare a parameter and return its value; UsageError for a start-up value of the
+        wrong type or outside the range (`lo`..`hi`, inclusive), which is checked here too
+        for values that bypass the descriptor's range."""
         descriptor = ParameterDescriptor(description=description, read_only=read_only)
         if lo is not None and hi is not None:
             if isinstance(default, int) and not isinstance(default, bool):
                 descriptor.integer_range = [IntegerRange(from_value=int(lo), to_value=int(hi), step=1)]
             else:
                 descriptor.floating_point_range = [FloatingPointRange(from_value=float(lo), to_value=float(hi))]
-        value = self.declare_parameter(name, default, descriptor).value
+        try:
+            value = self.declare_parameter(name, default, descriptor).value
+        except (InvalidParameterTypeException, InvalidParameterValueException) as exc:  # a bad start-up value
+            raise UsageError(f"{self.get_name()}: parameter {name}: {exc.args[0]}") from None
         if (lo is not None and value < lo) or (hi is not None and value > hi):
-            raise SystemExit(f"{self.get_name()}: parameter {name} must be in [{lo}, {hi}], got {value}")
+            raise UsageError(f"{self.get_name()}: parameter {name} must be in [{lo}, {hi}], got {value}")
         return value
 
     def advertise(self, topic: Topic) -> Publisher:

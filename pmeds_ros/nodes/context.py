@@ -10,6 +10,7 @@ from typing import Any
 import yaml
 
 from pmeds_ros.config import validate
+from pmeds_ros.errors import UsageError
 from pmeds_ros.physics.electromagnetics.force_tables import ForceTables, load_tables
 from pmeds_ros.physics.scenario import Scenario
 from pmeds_ros.physics.simulation.monolithic import build_vehicle
@@ -39,7 +40,7 @@ def load_context(node_name: str, scenario_path: str) -> RunContext:
     """The run context from a resolved scenario YAML (a node's `scenario` parameter)."""
     path = Path(scenario_path)
     if not path.is_file():
-        raise SystemExit(f"{node_name}: parameter scenario must name a resolved scenario YAML, got {scenario_path!r}")
+        raise UsageError(f"{node_name}: parameter scenario must name a resolved scenario YAML, got {scenario_path!r}")
     resolved = yaml.safe_load(path.read_text())
     scenario = validate(Scenario, resolved, str(path))
     tables = load_tables(scenario.electromagnetics)

@@ -34,6 +34,7 @@ from rcl_interfaces.msg import SetParametersResult
 from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
 
+from pmeds_ros.errors import RigError
 from pmeds_ros.interface.convert import fill, pack, unpack, values
 from pmeds_ros.interface.exit_codes import ExitCode
 from pmeds_ros.interface.lockstep import CommandTimeoutError, Lockstep
@@ -140,6 +141,12 @@ class DynamicsNode(RigNode):
         for pub in (self.pub_state, self.pub_status, self.pub_clock, self.pub_kin):
             pub.wait_for_all_acked(rclpy.duration.Duration(seconds=5.0))  # the recorder has it all
         return self.exit_code
+
+    def on_error(self, error: RigError) -> None:
+        """A fatal log line and the FAILED run status with the error's message (`run_node`
+        then exits with the error class's status)."""
+        self.get_logger().fatal(str(error))
+        self.publish_status(RunStatus.FAILED, str(error))
 
     def fail(self, code: ExitCode, message: str) -> None:
         self.get_logger().fatal(message)

@@ -16,7 +16,6 @@ from pmeds_msgs.msg import RideMetrics, VehicleState
 
 from pmeds_ros.interface.continuity import DataLossError, StepSequence
 from pmeds_ros.interface.convert import pack, values
-from pmeds_ros.interface.exit_codes import ExitCode
 from pmeds_ros.interface.topics import FRAME, RIDE_METRICS, VEHICLE_STATE
 from pmeds_ros.nodes.base import ProgressReporter, RigNode, stamp
 from pmeds_ros.nodes.context import load_context
@@ -50,8 +49,7 @@ class MetricsNode(RigNode):
         try:
             self.sequence.add(first, rows)
         except DataLossError as exc:
-            self.get_logger().fatal(f"{exc}: the metrics would count the missing steps as zeros")
-            raise SystemExit(int(ExitCode.DATA_LOSS)) from exc
+            raise DataLossError(f"{exc}: the metrics would count the missing steps as zeros") from exc
         k = first + rows - 1  # the block's last step
         n = self.n_dof
         self.ride.add(first, values(msg.position).reshape(rows, n), values(msg.acceleration).reshape(rows, n))

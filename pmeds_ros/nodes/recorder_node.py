@@ -40,6 +40,7 @@ from pmeds_ros.bagio import (
     typestore,
 )
 from pmeds_ros.config import validate
+from pmeds_ros.errors import UsageError
 from pmeds_ros.interface.continuity import DataLossError, StepSequence
 from pmeds_ros.interface.exit_codes import ExitCode
 from pmeds_ros.interface.scene import body_points
@@ -69,7 +70,7 @@ class RecorderNode(RigNode):
         super().__init__("recorder")
         bag = Path(str(self.parameter("bag", "", "the bag folder to write (must not exist yet)")))
         if not str(bag) or bag.exists():
-            raise SystemExit(f"recorder: parameter bag must name a folder that does not exist yet, got {bag}")
+            raise UsageError(f"recorder: parameter bag must name a folder that does not exist yet, got {bag}")
         run = validate(Scenario, yaml.safe_load(Path(self.scenario_path).read_text()), self.scenario_path).run
         self.n_steps, self.coupling = run.n_steps, run.coupling_steps
         self.h_ns = round(run.time_step * 1e9)

@@ -18,6 +18,7 @@ from rclpy.node import Node
 from rclpy.signals import SignalHandlerGuardCondition
 from rclpy.subscription import Subscription
 
+from pmeds_ros.errors import RigError
 from pmeds_ros.interface.exit_codes import ExitCode
 from pmeds_ros.interface.status import PeakRss, peak_rss, report
 from pmeds_ros.nodes.base import RigNode
@@ -92,11 +93,13 @@ PROFILE_ENV = "PMEDS_ROS_PROFILE"  # a folder: each node writes its cProfile sta
 
 def run_node(factory: Callable[[], RigNode], argv: list[str] | None = None) -> int:
     """A node process's main: init rclpy, build the node, spin it until it has finished or
-    SIGINT, and return its `on_exit(interrupted)` status (a SystemExit's code when building
-    or running it raised one). Last, with everything shut down, it prints the process's
-    peak resident memory as a `PeakRss` status line for the orchestrator. With the
-    environment variable PMEDS_ROS_PROFILE=DIR the node runs under cProfile and writes
-    DIR/<module>.prof (a development tool: profiling slows the node)."""
+    SIGINT, and return its `on_exit(interrupted)` status. An error of the rig's family
+    (`RigError`) raised while building or running the node is the one way a node fails:
+    it is logged as a fatal line (`RigNode.on_error`; on stderr if the node was not built)
+    and its class's `exit_code` is the status. Last, with everything shut down, it prints
+    the process's peak resident memory as a `PeakRss` status line for the orchestrator.
+    With the environment variable PMEDS_ROS_PROFILE=DIR the node runs under cProfile and
+    writes DIR/<module>.prof (a development tool: profiling slows the node)."""
     folder = os.environ.get(PROFILE_ENV)
     if folder:
         profiler = cProfile.Profile()
@@ -110,17 +113,23 @@ def run_node(factory: Callable[[], RigNode], argv: list[str] | None = None) -> i
 
 
 def _run_node(factory: Callable[[], RigNode], argv: list[str] | None) -> int:
-    die_with_parent()
-    rclpy.init(args=argv if argv is not None else sys.argv)
     node = None
     interrupted = False
     code = int(ExitCode.OK)
     try:
+        die_with_parent()  # before rclpy starts
+        rclpy.init(args=argv if argv is not None else sys.argv)
         node = factory()
         interrupted = not spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         interrupted = True
-    except SystemExit as exc:
+    except RigError as exc:  # the one place a node's error becomes a fatal line and a status
+        if node is not None:
+            node.on_error(exc)
+        else:
+            print(exc, file=sys.stderr)
+        code = int(exc.exit_code)
+    except SystemExit as exc:  # sys.exit(status) in a node's code
         if isinstance(exc.code, int):
             code = exc.code
         else:

@@ -20,7 +20,6 @@ from visualization_msgs.msg import Marker, MarkerArray
 
 from pmeds_ros.interface.continuity import DataLossError, StepSequence
 from pmeds_ros.interface.convert import values
-from pmeds_ros.interface.exit_codes import ExitCode
 from pmeds_ros.interface.scene import Box, body_points, scene_boxes
 from pmeds_ros.interface.topics import FRAME, MARKERS, VEHICLE_STATE, accel_topic
 from pmeds_ros.nodes.base import ProgressReporter, RigNode, stamp
@@ -78,8 +77,7 @@ class SceneNode(RigNode):
         try:
             self.sequence.add(first, rows)
         except DataLossError as exc:
-            self.get_logger().fatal(f"{exc}: the view would skip those steps")
-            raise SystemExit(int(ExitCode.DATA_LOSS)) from exc
+            raise DataLossError(f"{exc}: the view would skip those steps") from exc
         position = values(msg.position).reshape(rows, self.n)
         acceleration = values(msg.acceleration).reshape(rows, self.n)
         at_points = {p: acceleration @ r.T for p, r in self.point_rows.items()}  # (rows, 2): lateral, vertical

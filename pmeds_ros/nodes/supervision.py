@@ -13,6 +13,8 @@ import os
 import signal
 import sys
 
+from pmeds_ros.errors import OrchestratorGoneError
+
 PARENT_ENV = "PMEDS_ROS_PARENT_PID"
 _PR_SET_PDEATHSIG = 1
 
@@ -26,4 +28,4 @@ def die_with_parent() -> None:
     if libc.prctl(_PR_SET_PDEATHSIG, int(signal.SIGTERM), 0, 0, 0) != 0:
         raise OSError(ctypes.get_errno(), "prctl(PR_SET_PDEATHSIG) failed")
     if os.getppid() != int(parent):  # the orchestrator died before the request took effect
-        raise SystemExit(f"{sys.argv[0]}: the orchestrator (pid {parent}) is gone; stopping")
+        raise OrchestratorGoneError(f"{sys.argv[0]}: the orchestrator (pid {parent}) is gone; stopping")

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from pmeds_ros.errors import RigError
 from pmeds_ros.physics.arrays import FloatArray
 
 
@@ -19,7 +20,7 @@ def skyhook(vertical_velocity: FloatArray, gain: float) -> FloatArray:
     return result
 
 
-class CommandRejectedError(ValueError):
+class CommandRejectedError(RigError):
     """A command that must not be integrated; the message says why."""
 
 

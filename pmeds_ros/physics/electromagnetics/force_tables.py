@@ -22,6 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
+from pmeds_ros.errors import RigError
 from pmeds_ros.physics.arrays import FloatArray
 from pmeds_ros.physics.electromagnetics.end_damping import end_damping_map
 from pmeds_ros.physics.electromagnetics.heave_dynamics import heave_nodes, plate_heave_damping_limit
@@ -43,7 +44,7 @@ def default_cache_dir() -> Path:
     return Path(env) if env else Path.home() / ".cache" / "pmeds-ros"
 
 
-class OutOfTableError(ValueError):
+class OutOfTableError(RigError):
     """An evaluation point lies outside the range a table was built for."""
 
 

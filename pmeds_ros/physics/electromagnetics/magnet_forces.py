@@ -7,6 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from pmeds_ros.errors import GapLimitError
 from pmeds_ros.physics.arrays import FloatArray
 from pmeds_ros.physics.electromagnetics.force_tables import ForceTables
 
@@ -28,7 +29,7 @@ class ForceSample:
     track_vertical_velocity: FloatArray  # m/s, rate of the track under the unit
 
 
-class TouchdownError(RuntimeError):
+class TouchdownError(GapLimitError):
     """A magnet unit's gap reached a physical limit: the model does not integrate contact.
     The integrator's check at every step (simulation/gap_events.py) names the event and
     the mode; this one, at the coupling steps, is the force node's last guard."""

@@ -15,8 +15,8 @@ from typing import Literal
 
 import numpy as np
 
+from pmeds_ros.errors import GapLimitError
 from pmeds_ros.physics.arrays import FloatArray
-from pmeds_ros.physics.electromagnetics.magnet_forces import TouchdownError
 from pmeds_ros.physics.scenario import GapLimits
 from pmeds_ros.physics.vehicles.linear_model import LinearModel, Mode, modes
 from pmeds_ros.physics.vehicles.vehicle import Vehicle
@@ -32,7 +32,7 @@ class ModeShare:
     share: float  # of the total modal energy, 0..1
 
 
-class GapEventError(TouchdownError):
+class GapEventError(GapLimitError):
     """A magnet unit reached a gap limit: the physics, not the model's range, ends the run."""
 
     def __init__(self, event: Event, step: int, unit: str, gap: float, limit: float, built_up: ModeShare) -> None:

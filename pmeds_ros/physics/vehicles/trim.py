@@ -4,11 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from pmeds_ros.errors import ConfigurationError
 from pmeds_ros.physics.arrays import FloatArray
 from pmeds_ros.physics.electromagnetics.force_tables import ForceTables
 
 
-class TrimError(ValueError):
+class TrimError(ConfigurationError):
     """No gap in the force table carries the load."""
 
 
