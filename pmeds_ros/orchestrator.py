@@ -26,6 +26,7 @@ import yaml
 
 from pmeds_ros import watch
 from pmeds_ros.bagio import final_metrics
+from pmeds_ros.errors import RigError
 from pmeds_ros.interface import status
 from pmeds_ros.interface.nodes import NODES, NodeSpec, RunFacts
 from pmeds_ros.interface.plan import PlannedNode, RunPlaces, plan_run
@@ -35,12 +36,13 @@ from pmeds_ros.nodes.supervision import PARENT_ENV
 from pmeds_ros.physics.electromagnetics.force_tables import load_tables
 from pmeds_ros.physics.scenario import Scenario
 from pmeds_ros.physics.simulation.block_step import build_vehicle
+from pmeds_ros.physics.vehicles.vehicle import MeasuringPoint
 from pmeds_ros.preflight import RunPlace, check_run
 
 DOMAIN_RANGE = range(1, 102)  # ROS 2 domain IDs that map to valid ports on Linux
 
 
-class RunError(RuntimeError):
+class RunError(RigError):
     """A run that could not start or did not finish; the message says which node and why."""
 
 
@@ -135,6 +137,8 @@ class RunReport:
     # every node of the run -> its process's peak resident set size in bytes, as the node
     # reported it at exit (status.PeakRss), or None if it exited without reporting it
     peak_rss: dict[str, int | None] = field(default_factory=dict)
+    # the vehicle's measuring points with their roles (what the summary selects by)
+    measuring_points: dict[str, MeasuringPoint] = field(default_factory=dict)
 
 
 def run(
@@ -187,7 +191,14 @@ def run(
         wall = time.perf_counter() - start
         _drain(nodes, 5.0)
     peak_rss = {n.name: n.peak_rss for n in nodes}
-    return RunReport(bag=bag, domain_id=domain, wall_time=wall, metrics=final_metrics(bag), peak_rss=peak_rss)
+    return RunReport(
+        bag=bag,
+        domain_id=domain,
+        wall_time=wall,
+        metrics=final_metrics(bag),
+        peak_rss=peak_rss,
+        measuring_points=vehicle.measuring_points,
+    )
 
 
 def node_environment(domain: int, discovery_range: str) -> dict[str, str]:

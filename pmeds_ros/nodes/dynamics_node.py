@@ -34,6 +34,7 @@ from rcl_interfaces.msg import SetParametersResult
 from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
 
+from pmeds_ros.errors import RigError
 from pmeds_ros.interface.convert import fill, pack, unpack, values
 from pmeds_ros.interface.exit_codes import ExitCode
 from pmeds_ros.interface.lockstep import CommandTimeoutError, Lockstep
@@ -138,10 +139,11 @@ class DynamicsNode(RigNode):
             pub.wait_for_all_acked(rclpy.duration.Duration(seconds=5.0))  # the recorder has it all
         return self.exit_code
 
-    def fail(self, code: ExitCode, message: str) -> None:
-        self.get_logger().fatal(message)
-        self.publish_status(RunStatus.FAILED, message)
-        raise SystemExit(int(code))
+    def on_error(self, error: RigError) -> None:
+        """A fatal log line and the FAILED run status with the error's message (`run_node`
+        then exits with the error class's status)."""
+        self.get_logger().fatal(str(error))
+        self.publish_status(RunStatus.FAILED, str(error))
 
     # ---- start-up ---------------------------------------------------------------------
     def request_start(self, *_: object) -> None:
@@ -238,10 +240,9 @@ class DynamicsNode(RigNode):
         """Report a block that waits too long; in lockstep, stop when the command is late."""
         try:
             wait = self.lockstep.check()
-        except CommandTimeoutError as exc:
+        except CommandTimeoutError:
             report(Waiting(CONTROL_COMMAND.path, self.lockstep.step, self.lockstep.command_timeout))
-            self.fail(ExitCode.COMMAND_TIMEOUT, str(exc))
-            return
+            raise  # exit status 4 (run_node), after the FAILED status (on_error)
         if wait is not None:
             what = wait.topic.path
             slowest = self.lockstep.slowest() if wait.topic is CONSUMER_PROGRESS else None
@@ -284,7 +285,7 @@ class DynamicsNode(RigNode):
         state.gap = pack(b.gap)
         self.pub_state.publish(state)  # the event's block too: the bag ends with the event's step
         if b.event is not None:
-            self.fail(ExitCode.TOUCHDOWN, str(b.event))
+            raise b.event  # exit status 3 (run_node), after the FAILED status (on_error)
         if k >= self.next_status:
             self.next_status += self.status_every
             self.publish_status(RunStatus.RUNNING, "")
