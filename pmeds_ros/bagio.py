@@ -16,18 +16,17 @@ from rosbags.rosbag2 import Reader, ReaderError
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 from rosbags.typesys.store import Typestore
 
+from pmeds_ros import resources
 from pmeds_ros.interface.topics import RIDE_METRICS, RUN_STATUS, VEHICLE_STATE, Topic
 from pmeds_ros.physics.arrays import FloatArray, IntArray
 from pmeds_ros.physics.ride.metrics import METRIC_FIELDS
-
-MSG_DIR = Path(__file__).resolve().parent.parent / "msg_defs" / "pmeds_msgs" / "msg"
 
 
 def typestore() -> Typestore:
     """Jazzy's standard types plus pmeds_msgs, parsed from the .msg files."""
     store = get_typestore(Stores.ROS2_JAZZY)
     types: dict[str, Any] = {}
-    for path in sorted(MSG_DIR.glob("*.msg")):
+    for path in sorted(resources.MSG_DIR.glob("*.msg")):
         types.update(get_types_from_msg(path.read_text(), f"pmeds_msgs/msg/{path.stem}"))
     store.register(types)
     return store

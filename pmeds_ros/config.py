@@ -13,13 +13,14 @@ from typing import Any, TypeVar
 import yaml
 from pydantic import TypeAdapter, ValidationError
 
+from pmeds_ros import resources
 from pmeds_ros.physics.electromagnetics.model import Electromagnetics
 from pmeds_ros.physics.scenario import Scenario
 
 T = TypeVar("T")
 
-CONFIG_DIR = Path(__file__).resolve().parent.parent / "config"
-DEFAULT_ELECTROMAGNETICS = CONFIG_DIR / "electromagnetics.yaml"
+CONFIG_DIR = resources.CONFIG_DIR  # the shipped configurations (package data)
+DEFAULT_ELECTROMAGNETICS = resources.ELECTROMAGNETICS
 
 
 class ConfigError(ValueError):
@@ -64,7 +65,7 @@ def load_electromagnetics(path: Path = DEFAULT_ELECTROMAGNETICS) -> Electromagne
     return validate(Electromagnetics, read_yaml(path), str(path))
 
 
-DEFAULT_SCENARIO = CONFIG_DIR / "single_unit.yaml"
+DEFAULT_SCENARIO = resources.DEFAULT_SCENARIO
 
 
 def apply_override(data: dict[str, Any], override: str, source: str) -> None:
@@ -113,7 +114,12 @@ def validate_mapping(data: dict[str, Any], source: str) -> dict[str, Any]:
     return data
 
 
-def load_scenario(path: Path = DEFAULT_SCENARIO, overrides: list[str] | None = None) -> tuple[Scenario, dict[str, Any]]:
-    """(scenario, resolved mapping) from a scenario YAML and KEY=VALUE overrides."""
-    data = resolve_scenario(path, overrides)
-    return validate(Scenario, data, str(path)), data
+def load_scenario(
+    path: Path | str = DEFAULT_SCENARIO, overrides: list[str] | None = None
+) -> tuple[Scenario, dict[str, Any]]:
+    """(scenario, resolved mapping) from a scenario YAML and KEY=VALUE overrides.
+
+    `path` is a scenario file or the name of a shipped one (`resources.scenario_path`)."""
+    file = resources.scenario_path(str(path))
+    data = resolve_scenario(file, overrides)
+    return validate(Scenario, data, str(file)), data

@@ -9,7 +9,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from pmeds_ros.bagio import MSG_DIR
+from pmeds_ros.resources import MSG_DIR
 
 VENV = Path(sys.prefix)
 SHOW = (

@@ -13,9 +13,10 @@ from pathlib import Path
 
 import foxglove.layouts as fl
 
+from pmeds_ros import resources
 from pmeds_ros.interface.topics import FRAME, MAGNET_FORCES, MARKERS, NAMESPACE, RIDE_METRICS, accel_topic
 
-LAYOUT_FILE = Path(__file__).resolve().parents[2] / "config" / "foxglove_layout.json"
+LAYOUT_FILE = resources.FOXGLOVE_LAYOUT
 CAR_FRAME = "car"  # moves with the vehicle along x at the run's speed (`view` sends it)
 BODY_POINTS = ("body_front", "body_centre", "body_rear", "body")  # the car's, and the single-unit rig's
 

@@ -16,7 +16,7 @@ from typing import Any
 import pytest
 import yaml
 
-from pmeds_ros.bagio import MSG_DIR, offered_qos
+from pmeds_ros.bagio import offered_qos
 from pmeds_ros.config import DEFAULT_SCENARIO
 from pmeds_ros.interface.topics import (
     BY_PATH,
@@ -29,6 +29,7 @@ from pmeds_ros.interface.topics import (
     RUN_STATUS,
 )
 from pmeds_ros.orchestrator import run_files
+from pmeds_ros.resources import MSG_DIR
 from tests.conftest import by_topic, cli, get_parameter, set_parameter, start_run
 
 pytestmark = pytest.mark.graph  # real node processes: the slow tier
