@@ -89,7 +89,7 @@ def test_a_non_editable_install_runs_anywhere_from_its_own_data(tmp_path: Path) 
         elsewhere,
         timeout=600,
     )
-    (bag,) = (elsewhere / "bags").iterdir()
+    (bag,) = (m.parent for m in (elsewhere / "bags").glob("*/metadata.yaml"))
     assert bag_problem(bag) is None  # closed, complete, DONE and the final metrics: recorded with the shipped .msg
     assert bag.name.startswith("single-unit-"), bag.name  # the default scenario's run.name
 
@@ -100,5 +100,5 @@ def test_a_non_editable_install_runs_anywhere_from_its_own_data(tmp_path: Path) 
         elsewhere,
         timeout=600,
     )
-    (car,) = (b for b in (elsewhere / "bags").iterdir() if b != bag)
+    (car,) = (m.parent for m in (elsewhere / "bags").glob("*/metadata.yaml") if m.parent != bag)
     assert car.name.startswith("car-") and bag_problem(car) is None  # the shipped scenario, by its name
