@@ -102,3 +102,4 @@ def test_a_non_editable_install_runs_anywhere_from_its_own_data(tmp_path: Path) 
     )
     (car,) = (m.parent for m in (elsewhere / "bags").glob("*/metadata.yaml") if m.parent != bag)
     assert car.name.startswith("car-") and bag_problem(car) is None  # the shipped scenario, by its name
+    shutil.rmtree(venv)  # about 0.8 GB; kept when the test fails
