@@ -1,5 +1,6 @@
 """The scenario on a command line, the same for every command that takes one: an optional
-SCENARIO (a YAML file), KEY=VALUE overrides of any scenario value and `--speed`.
+SCENARIO (a YAML file, or a shipped scenario's name: `resources.scenario_path`), KEY=VALUE
+overrides of any scenario value and `--speed`.
 
 `pmeds-ros VERB [SCENARIO] [KEY=VALUE ...] [--speed S]`: when the first word is an
 override (it has a `=` and names no file), the default scenario is meant; overrides may
@@ -14,8 +15,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from pmeds_ros.config import DEFAULT_SCENARIO, ConfigError, load_scenario
+from pmeds_ros.config import DEFAULT_SCENARIO, load_scenario
 from pmeds_ros.physics.scenario import Scenario
+from pmeds_ros.resources import scenario_path
 
 
 @dataclass(frozen=True)
@@ -60,14 +62,6 @@ def split_first(first: str | None, overrides: Sequence[str]) -> tuple[str | None
     if first is not None and is_override(first):
         return None, [first, *overrides]
     return first, list(overrides)
-
-
-def scenario_path(text: str) -> Path:
-    """The scenario file a command line names; ConfigError naming it if there is none."""
-    path = Path(text)
-    if not path.is_file():
-        raise ConfigError(f"{path}: no such file")
-    return path
 
 
 def scenario_from_args(args: argparse.Namespace, extra: Sequence[str] = ()) -> ScenarioChoice:

@@ -13,13 +13,14 @@ from pathlib import Path
 
 import foxglove.layouts as fl
 
+from pmeds_ros import resources
 from pmeds_ros.config import CONFIG_DIR, load_scenario
 from pmeds_ros.interface.scene import body_points
 from pmeds_ros.interface.topics import FRAME, MAGNET_FORCES, MARKERS, NAMESPACE, RIDE_METRICS, accel_topic
 from pmeds_ros.physics.electromagnetics.force_tables import load_tables
 from pmeds_ros.physics.simulation.block_step import build_vehicle
 
-LAYOUT_FILE = Path(__file__).resolve().parents[2] / "config" / "foxglove_layout.json"
+LAYOUT_FILE = resources.FOXGLOVE_LAYOUT
 CAR_FRAME = "car"  # moves with the vehicle along x at the run's speed (`view` sends it)
 BUILT_IN_SCENARIOS = (
     "vehicle.yaml",
