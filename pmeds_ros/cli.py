@@ -19,7 +19,7 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="pmeds-ros",
         description="Virtual test rig for a permanent-magnet electrodynamic suspension (PMEDS) maglev vehicle "
-        "with end-field damping plates (seed: Fu et al., Actuators 2025, 14, 344). SI units throughout.",
+        "with end-field damping plates (the paper: Fu et al., Actuators 2025, 14, 344). SI units throughout.",
     )
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for name in COMMANDS if only is None else (only,):

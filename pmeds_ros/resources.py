@@ -30,7 +30,7 @@ CONFIG_DIR = _shipped("config")  # the shipped configurations (config/ of the re
 MSG_DIR = _shipped("msg_defs", "pmeds_msgs", "msg")  # pmeds_msgs' .msg files, for the bag type store
 DEFAULT_SCENARIO = CONFIG_DIR / "single_unit.yaml"
 ELECTROMAGNETICS = CONFIG_DIR / "electromagnetics.yaml"  # the magnet unit's model that every scenario references
-SWEEP = CONFIG_DIR / "sweep.yaml"  # the seed's study (`pmeds-ros sweep`)
+SWEEP = CONFIG_DIR / "sweep.yaml"  # the paper's study (`pmeds-ros sweep`)
 DESIGN_GRID = CONFIG_DIR / "design_grid.yaml"  # the end-damping design grid (`pmeds-ros design --grid`)
 FOXGLOVE_LAYOUT = CONFIG_DIR / "foxglove_layout.json"  # the Foxglove layout of the rig (`pmeds-ros view`)
 

@@ -1,4 +1,4 @@
-"""`pmeds-ros design`: run the seed's design studies, write figures, tables and a summary."""
+"""`pmeds-ros design`: run the paper's design studies, write figures, tables and a summary."""
 
 from __future__ import annotations
 
@@ -22,9 +22,9 @@ STUDY_GROUPS = ("blocks", "magnet", "plate", "conductivity", "gap", "heave", "sw
 DEFAULT_GRID_FILE = CONFIG_DIR / "design_grid.yaml"
 
 
-HELP = "reproduce the seed's electromagnetic design studies (Figs 3-13) as PNG plots, CSV tables and a summary"
+HELP = "reproduce the paper's electromagnetic design studies (Figs 3-13) as PNG plots, CSV tables and a summary"
 DESCRIPTION = (
-    "Reproduce the seed's design studies: damping force versus magnet size (Figs 3-4), the "
+    "Reproduce the paper's design studies: damping force versus magnet size (Figs 3-4), the "
     "levitation-to-damping ratio under the load constraint (Fig 5), damping force versus speed, plate thickness, "
     "conductivity, temperature and gap (Figs 6-13), the lift per block count, and the lift's heave damping "
     "and the lateral force's sway damping against speed. Prints where each optimum lies."

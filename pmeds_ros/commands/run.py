@@ -115,8 +115,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--fit-excitation",
         action="store_true",
         help="single-unit rig only: first fit track.scale (the irregularity's amplitude, which the seed does not "
-        "state) so that the body's peak acceleration equals the seed's Fig. 17 (2.56 m/s^2), with the monolithic "
-        "runner; then run the graph with it and print the seed's other Fig. 17 numbers next to the rig's, as "
+        "state) so that the body's peak acceleration equals the paper's Fig. 17 (2.56 m/s^2), with the monolithic "
+        "runner; then run the graph with it and print the paper's other Fig. 17 numbers next to the rig's, as "
         "predictions",
     )
     parser.add_argument("--quiet", action="store_true", help="no progress line")
@@ -185,13 +185,13 @@ def run_variant(args: argparse.Namespace, own: list[str], label: str) -> int:
 
 
 def fitted_scale(scenario: Scenario) -> float:
-    """track.scale fitted to the seed's Fig. 17 body peak (`fit_excitation`), printed."""
+    """track.scale fitted to the paper's Fig. 17 body peak (`fit_excitation`), printed."""
     from pmeds_ros.physics.electromagnetics.force_tables import load_tables
     from pmeds_ros.physics.simulation.fit_excitation import FITTED, SEED_FIG17, fit_excitation
 
     if scenario.vehicle.model != "single_unit":
         raise UsageError(
-            "--fit-excitation fits the single-unit rig's body to the seed's Fig. 17; the car takes "
+            "--fit-excitation fits the single-unit rig's body to the paper's Fig. 17; the car takes "
             "that rig's fitted track.scale (config/vehicle.yaml), so its numbers are predictions: run "
             "`pmeds-ros run --fit-excitation` and set the car's track.scale to the value it prints"
         )
@@ -201,13 +201,13 @@ def fitted_scale(scenario: Scenario) -> float:
         raise RunError(f"--fit-excitation: {exc}") from None
     print(
         f"fitted track.scale = {fit.scale:.4g} (monolithic, {fit.iterations} runs): the {FITTED[0]}'s peak "
-        f"acceleration equals the seed's Fig. 17 {SEED_FIG17[FITTED]} m/s^2; every other number is a prediction"
+        f"acceleration equals the paper's Fig. 17 {SEED_FIG17[FITTED]} m/s^2; every other number is a prediction"
     )
     return fit.scale
 
 
 def print_seed_comparison(metrics: dict[str, dict[str, float]]) -> None:
-    """The seed's Fig. 17 numbers next to the run's (live final metrics)."""
+    """The paper's Fig. 17 numbers next to the run's (live final metrics)."""
     from pmeds_ros.physics.simulation.fit_excitation import FITTED, SEED_FIG17
 
     print("seed Fig. 17 (damped single unit) against this run:")
