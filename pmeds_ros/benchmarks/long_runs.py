@@ -22,6 +22,7 @@ from pathlib import Path
 from typing import Any
 
 from pmeds_ros.bagio import read_messages
+from pmeds_ros.benchmarks.goals import Direction, Figure, Goal, Verdict, evaluate_all
 from pmeds_ros.config import CONFIG_DIR, load_scenario
 from pmeds_ros.interface.exit_codes import ExitCode
 from pmeds_ros.interface.status import peak_rss
@@ -36,7 +37,7 @@ SPEED = 110.0  # m/s, as `bench car`
 DEFAULT_DURATIONS = (60.0, 600.0, 3600.0)  # s simulated
 ORCHESTRATOR = "orchestrator"  # this process: the bench, which is the run's orchestrator
 
-# the goals
+# the goals' bounds (GOALS)
 RSS_LIMIT = 400 * MB  # every process, every run
 RSS_GROWTH = 0.20  # peak RSS at the second duration within this of the first's, per process
 WALL_SPREAD = 0.15  # wall time per simulated s while stepping: max / min - 1 over the durations
@@ -183,65 +184,100 @@ def table(runs: Sequence[LongRun]) -> list[str]:
     return lines
 
 
-def goals(runs: Sequence[LongRun]) -> list[str]:
-    """The goals, each PASS or FAIL (n/a when this invocation cannot decide it)."""
-    lines = ["goals (ratios measured in this invocation):"]
-    # 1: every process of every run within the limit
+GOALS = (
+    Goal(
+        label=f"every process <= {RSS_LIMIT / MB:g} MB",
+        figure="largest_peak_rss",
+        bound=RSS_LIMIT / MB,
+        direction=Direction.AT_MOST,
+        unit="MB",
+        if_missing=Verdict.FAIL,
+    ),
+    Goal(
+        label=f"peak RSS at {{second}} within {RSS_GROWTH:.0%} of that at {{first}}, per process",
+        figure="peak_rss_growth",
+        bound=RSS_GROWTH,
+        direction=Direction.AT_MOST,
+        ratio_of="|peak RSS at the second duration / that at the first - 1|, the largest over the processes",
+        placeholders={"second": "the second duration", "first": "the first"},
+    ),
+    Goal(
+        label=f"wall time per simulated s within {WALL_SPREAD:.0%} across durations (max/min)",
+        figure="stepping_spread",
+        bound=1 + WALL_SPREAD,
+        direction=Direction.AT_MOST,
+        ratio_of="the largest wall time per simulated s while stepping / the smallest, over the durations",
+    ),
+)
+
+
+def figures(runs: Sequence[LongRun]) -> dict[str, Figure]:
+    """The figures GOALS read, from the runs in this invocation (shortest first)."""
+    found: dict[str, Figure] = {}
+    # every process of every run: the largest peak RSS, MB
     missing = [f"{n} in the {r.duration:g} s run" for r in runs for n, v in r.peak_rss.items() if v is None]
     measured = [(v, n, r.duration) for r in runs for n, v in r.peak_rss.items() if v is not None]
-    label = f"every process <= {RSS_LIMIT / MB:g} MB"
     if not measured:
-        lines.append(f"  {label}: FAIL (no peak RSS was reported)")
+        found["largest_peak_rss"] = Figure(None, "no peak RSS was reported", incomplete=True)
     else:
         worst, who, at = max(measured)
-        verdict = "PASS" if worst <= RSS_LIMIT and not missing else "FAIL"
-        text = f"  {label}: {verdict} (largest: {who} {worst / MB:.1f} MB in the {at:g} s run"
-        lines.append(text + (f"; not reported: {', '.join(missing)})" if missing else ")"))
-    # 2: the peak RSS of each process barely grows from the first duration to the second
+        note = f"largest: {who} {worst / MB:.1f} MB in the {at:g} s run"
+        found["largest_peak_rss"] = Figure(
+            worst / MB, note + (f"; not reported: {', '.join(missing)}" if missing else ""), incomplete=bool(missing)
+        )
+    # the peak RSS of each process from the first duration to the second
     if len(runs) < 2:
-        lines.append(f"  peak RSS within {RSS_GROWTH:.0%} across durations: n/a (needs two durations)")
+        found["peak_rss_growth"] = Figure(None, "needs two durations")
     else:
         first, second = runs[0], runs[1]
-        label = (
-            f"peak RSS at {second.duration:g} s within {RSS_GROWTH:.0%} of that at {first.duration:g} s, per process"
-        )
-        ratios: dict[str, float] = {}
-        unmeasured = []
-        for name in first.peak_rss:
-            a, b = first.peak_rss.get(name), second.peak_rss.get(name)
-            if a is None or b is None:
-                unmeasured.append(name)
-            else:
-                ratios[name] = b / a
+        fields = {"second": f"{second.duration:g} s", "first": f"{first.duration:g} s"}
+        ratios = rss_ratios(first, second)
+        unmeasured = [name for name in first.peak_rss if name not in ratios]
         if not ratios:
-            lines.append(f"  {label}: FAIL (not reported: {', '.join(unmeasured)})")
+            note = f"not reported: {', '.join(unmeasured)}"
+            found["peak_rss_growth"] = Figure(None, note, incomplete=True, label_fields=fields)
         else:
             worst_name = max(ratios, key=lambda n: abs(ratios[n] - 1.0))
-            ok = all(abs(r - 1.0) <= RSS_GROWTH for r in ratios.values()) and not unmeasured
             every = ", ".join(f"{n} {r:.2f}" for n, r in ratios.items())
-            text = f"  {label}: {'PASS' if ok else 'FAIL'} (worst ratio: {worst_name} {ratios[worst_name]:.2f}; {every}"
-            lines.append(text + (f"; not reported: {', '.join(unmeasured)})" if unmeasured else ")"))
-        for later in runs[2:]:  # for information: the longer runs against the first
-            rs = {
-                n: b / a
-                for n in first.peak_rss
-                if (a := first.peak_rss.get(n)) is not None and (b := later.peak_rss.get(n)) is not None
-            }
-            every = ", ".join(f"{n} {r:.2f}" for n, r in rs.items())
-            lines.append(f"    (for information, {later.duration:g} s against {first.duration:g} s: {every})")
-    # 3: wall time per simulated s constant across the durations
-    label = f"wall time per simulated s within {WALL_SPREAD:.0%} across durations (max/min)"
+            note = f"worst ratio: {worst_name} {ratios[worst_name]:.2f}; {every}"
+            found["peak_rss_growth"] = Figure(
+                abs(ratios[worst_name] - 1.0),
+                note + (f"; not reported: {', '.join(unmeasured)}" if unmeasured else ""),
+                incomplete=bool(unmeasured),
+                label_fields=fields,
+            )
+    # wall time per simulated s while stepping, across the durations
     if len(runs) < 2:
-        lines.append(f"  {label}: n/a (needs two durations)")
+        found["stepping_spread"] = Figure(None, "needs two durations")
     else:
         stepping = [r.stepping for r in runs]
         total = [r.total for r in runs]
         spread = max(stepping) / min(stepping)
-        lines.append(
-            f"  {label}: {'PASS' if spread <= 1 + WALL_SPREAD else 'FAIL'} (stepping {spread:.3f} over "
-            f"{', '.join(f'{r.duration:g}' for r in runs)} s; total {max(total) / min(total):.3f}, for information: "
-            "it includes a fixed start-up, so it falls as the runs grow)"
+        found["stepping_spread"] = Figure(
+            spread,
+            f"stepping {spread:.3f} over {', '.join(f'{r.duration:g}' for r in runs)} s; total "
+            f"{max(total) / min(total):.3f}, for information: it includes a fixed start-up, so it falls as the runs grow",
         )
+    return found
+
+
+def rss_ratios(first: LongRun, later: LongRun) -> dict[str, float]:
+    """Peak RSS in `later` / in `first`, per process of `first` reported in both."""
+    return {
+        n: b / a
+        for n in first.peak_rss
+        if (a := first.peak_rss.get(n)) is not None and (b := later.peak_rss.get(n)) is not None
+    }
+
+
+def goals(runs: Sequence[LongRun]) -> list[str]:
+    """The goals (GOALS), each PASS or FAIL (n/a when this invocation cannot decide it),
+    then the longer runs' peak RSS against the first's, for information."""
+    lines = ["goals (ratios measured in this invocation):"]
+    lines += [e.line for e in evaluate_all(GOALS, figures(runs))]
+    for later in runs[2:]:
+        every = ", ".join(f"{n} {r:.2f}" for n, r in rss_ratios(runs[0], later).items())
+        lines.append(f"    (for information, {later.duration:g} s against {runs[0].duration:g} s: {every})")
     return lines
 
 
