@@ -2,17 +2,20 @@
 simulated time (600 s by default) in the monolithic runner, which gives the graph's
 numbers (tests/nodes/test_graph.py). For each run: whether it finished or which gap event ended
 it, the smallest and largest gap against the limits, the body's W and r.m.s., and the
-wall time. Exit status 0 if every run finished, 1 otherwise."""
+wall time. Then its goal (GOALS): exit status 0 if it passes (every run finished), 1
+otherwise."""
 
 from __future__ import annotations
 
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from pmeds_ros.analysis.sweep import load_sweep, sweep_runs
+from pmeds_ros.benchmarks.goals import Direction, Figure, Goal, Verdict, evaluate
 from pmeds_ros.config import CONFIG_DIR, DEFAULT_SCENARIO, load_scenario
 from pmeds_ros.physics.electromagnetics.force_tables import load_tables
 from pmeds_ros.physics.ride.streaming import RideAccumulator
@@ -21,6 +24,17 @@ from pmeds_ros.physics.simulation.monolithic import prepare, run_blocks
 from pmeds_ros.physics.vehicles.vehicle import Part, select_points
 
 DEFAULT_SPEEDS = (50.0, 80.0, 110.0)  # m/s, for the default scenarios
+
+GOALS = (
+    Goal(
+        label="every run finishes (no gap event ends it)",
+        figure="runs_ended",
+        bound=0,
+        direction=Direction.AT_MOST,
+        unit="runs ended",
+        if_missing=Verdict.FAIL,
+    ),
+)
 
 
 @dataclass(frozen=True)
@@ -62,6 +76,14 @@ def endure(name: str, scenario_path: Path, overrides: list[str]) -> Endurance:
     return Endurance(name, True, "", low, high, body, m.sperling_vertical, m.rms_vertical_acceleration, wall)
 
 
+def figures(runs: Sequence[Endurance], duration: float) -> dict[str, Figure]:
+    """The figure GOALS read: how many of `runs` (of `duration` s each) a gap event ended."""
+    finished = sum(e.finished for e in runs)
+    return {
+        "runs_ended": Figure(float(len(runs) - finished), f"{finished} of {len(runs)} runs finished {duration:g} s")
+    }
+
+
 def bench_endurance(duration: float, sweep: Path, machine: str) -> int:
     spec, scenario = load_sweep(sweep)
     cases: list[tuple[str, Path, list[str]]] = []
@@ -81,10 +103,10 @@ def bench_endurance(duration: float, sweep: Path, machine: str) -> int:
         f"{limits.touchdown_gap * 1e3:g} / {limits.liftoff_gap * 1e3:g} mm"
     )
     print(f"{'run':40} {'result':>8} {'gap min mm':>10} {'gap max mm':>10} {'W':>6} {'RMS':>7} {'wall s':>7}")
-    failed = 0
+    runs = []
     for name, path, over in cases:
         e = endure(name, path, over)
-        failed += not e.finished
+        runs.append(e)
         print(
             f"{e.name:40} {'finished' if e.finished else 'ENDED':>8} {e.min_gap * 1e3:10.2f} {e.max_gap * 1e3:10.2f} "
             f"{e.sperling:6.3f} {e.rms:7.4f} {e.wall:7.1f}",
@@ -92,5 +114,6 @@ def bench_endurance(duration: float, sweep: Path, machine: str) -> int:
         )
         if e.event:
             print(f"    {e.event}")
-    print(f"{'PASS' if not failed else 'FAIL'}: {len(cases) - failed} of {len(cases)} runs finished {duration:g} s")
-    return 1 if failed else 0
+    results = [evaluate(goal, figures(runs, duration)) for goal in GOALS]
+    print("\n".join(["goals:", *(r.line for r in results)]))
+    return 0 if all(r.verdict is Verdict.PASS for r in results) else 1

@@ -103,9 +103,9 @@ def evaluate(goal: Goal, figures: Mapping[str, Figure]) -> Evaluation:
     return Evaluation(goal, verdict, f"{INDENT}{label}: {verdict.value} ({note})")
 
 
-def evaluate_all(table: Iterable[Goal], figures: Mapping[str, Figure]) -> list[Evaluation]:
-    """`evaluate` for every goal of a table, in its order."""
-    return [evaluate(goal, figures) for goal in table]
+def goal_lines(table: Iterable[Goal], figures: Mapping[str, Figure], heading: str = "goals:") -> list[str]:
+    """The heading, then `evaluate`'s line for every goal of `table`, in its order."""
+    return [heading, *(evaluate(goal, figures).line for goal in table)]
 
 
 def _value_note(goal: Goal, value: float) -> str:

@@ -22,7 +22,7 @@ from pathlib import Path
 from typing import Any
 
 from pmeds_ros.bagio import read_messages
-from pmeds_ros.benchmarks.goals import Direction, Figure, Goal, Verdict, evaluate_all
+from pmeds_ros.benchmarks.goals import Direction, Figure, Goal, Verdict, goal_lines
 from pmeds_ros.config import CONFIG_DIR, load_scenario
 from pmeds_ros.interface.exit_codes import ExitCode
 from pmeds_ros.interface.status import peak_rss
@@ -256,7 +256,8 @@ def figures(runs: Sequence[LongRun]) -> dict[str, Figure]:
         found["stepping_spread"] = Figure(
             spread,
             f"stepping {spread:.3f} over {', '.join(f'{r.duration:g}' for r in runs)} s; total "
-            f"{max(total) / min(total):.3f}, for information: it includes a fixed start-up, so it falls as the runs grow",
+            f"{max(total) / min(total):.3f}, for information: it includes a fixed start-up, "
+            "so it falls as the runs grow",
         )
     return found
 
@@ -273,8 +274,7 @@ def rss_ratios(first: LongRun, later: LongRun) -> dict[str, float]:
 def goals(runs: Sequence[LongRun]) -> list[str]:
     """The goals (GOALS), each PASS or FAIL (n/a when this invocation cannot decide it),
     then the longer runs' peak RSS against the first's, for information."""
-    lines = ["goals (ratios measured in this invocation):"]
-    lines += [e.line for e in evaluate_all(GOALS, figures(runs))]
+    lines = goal_lines(GOALS, figures(runs), "goals (ratios measured in this invocation):")
     for later in runs[2:]:
         every = ", ".join(f"{n} {r:.2f}" for n, r in rss_ratios(runs[0], later).items())
         lines.append(f"    (for information, {later.duration:g} s against {runs[0].duration:g} s: {every})")

@@ -11,12 +11,14 @@ import sys
 import tempfile
 import time
 import timeit
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
 
 from pmeds_ros.bagio import read_messages
 from pmeds_ros.benchmarks import endurance, long_runs
+from pmeds_ros.benchmarks.goals import Direction, Figure, Goal, goal_lines
 from pmeds_ros.commands.argument_types import positive_seconds
 from pmeds_ros.config import (
     CONFIG_DIR,
@@ -46,14 +48,103 @@ DESCRIPTION = (
     "high-water mark, so a true peak and not a sample; 'not reported' if a node exited without reporting it; and "
     "this process's, the orchestrator's), the wall time per simulated second while stepping (the dynamics' own "
     "real-time factor) and in total (checks, start-up, stepping, closing the bag), and the bag's size per simulated "
-    "second; then the goals as ratios measured in this one invocation, each PASS or FAIL: every process <= 400 MB; "
-    "the peak RSS at the second duration within 20 % of that at the first (600 s against 60 s by default), per "
-    "process; the wall time per simulated second while stepping within 15 % across the durations (max/min). "
+    "second; then the goals as ratios measured in this one invocation, each PASS or FAIL (n/a with one duration): "
+    + "; ".join(g.label.format_map(g.placeholders) for g in long_runs.GOALS)
+    + ". The peak RSS compares the first two durations (600 s against 60 s by default); the wall time is that while "
+    "stepping. "
     "Exit status 0 whatever the goals say, 1 if a run failed, 2 if a run was refused because its bag would not fit "
     "on the disk (checked before each run, from the previous run's MB per simulated second). MB = 10^6 bytes. "
     "`endurance`: runs of any length, monolithic (which gives the graph's numbers): every sweep case and both default "
-    "scenarios for --duration s; exit status 1 if any run was ended by a gap event (touchdown, lift-off)."
+    "scenarios for --duration s; exit status 1 if any run was ended by a gap event (touchdown, lift-off). "
+    "Each benchmark ends with its goals, each PASS, FAIL or n/a."
 )
+
+# the goals of `forces`, `car` and `graph` (those of `long` and `endurance` are beside them,
+# in pmeds_ros/benchmarks/): figures computed by forces_figures, car_figures, graph_figures
+FORCES_UNITS = 48  # magnet units per call the force-table goal is for (the default --units)
+TABLE_CALL = 30.0  # us per call for FORCES_UNITS units at one forward speed, at most
+MONOLITHIC_CAR = 100.0  # real-time factor of the monolithic car, at least
+GRAPH_OVER_BARE = 0.80  # graph / bare chain of the same processes and messages, at least
+BLOCKS_OVER_PER_STEP = 10.0  # single unit through the graph: in blocks / an exchange every step, at least
+GRAPH_MODES = ("blocks", "per step")  # `bench graph`: exchanges in blocks (the default), every step
+
+FORCES_GOALS = (
+    Goal(
+        label=f"table call for {FORCES_UNITS} units at one forward speed <= {TABLE_CALL:g} us",
+        figure="table_call_one_speed",
+        bound=TABLE_CALL,
+        direction=Direction.AT_MOST,
+        unit="us per call",
+        value_format=".1f",
+    ),
+)
+CAR_GOALS = (
+    Goal(
+        label=f"monolithic real-time factor >= {MONOLITHIC_CAR:g}",
+        figure="monolithic_real_time_factor",
+        bound=MONOLITHIC_CAR,
+        direction=Direction.AT_LEAST,
+        unit="x real time",
+        value_format=".1f",
+    ),
+    Goal(
+        label=f"graph / bare chain >= {GRAPH_OVER_BARE:.2f}",
+        figure="graph_over_bare_chain",
+        bound=GRAPH_OVER_BARE,
+        direction=Direction.AT_LEAST,
+        ratio_of="median over the runs of the graph's real-time factor / the bare chain's beside it",
+        value_format=".3f",
+    ),
+)
+GRAPH_GOALS = (
+    *(
+        Goal(
+            label=f"{mode}: graph / bare chain >= {GRAPH_OVER_BARE:.2f}",
+            figure=f"graph_over_bare_chain_{mode.replace(' ', '_')}",
+            bound=GRAPH_OVER_BARE,
+            direction=Direction.AT_LEAST,
+            ratio_of="median over the runs of the graph's real-time factor / the bare chain's beside it",
+            value_format=".2f",
+        )
+        for mode in GRAPH_MODES
+    ),
+    Goal(
+        label=f"blocks / per step through the graph >= {BLOCKS_OVER_PER_STEP:g}",
+        figure="blocks_over_per_step",
+        bound=BLOCKS_OVER_PER_STEP,
+        direction=Direction.AT_LEAST,
+        ratio_of="median over the runs of the graph's real-time factor in blocks / with an exchange every step",
+        value_format=".1f",
+    ),
+)
+
+
+def forces_figures(units: int, table_call: float) -> dict[str, Figure]:
+    """The figure FORCES_GOALS read: us per table call for `units` units at one speed."""
+    if units != FORCES_UNITS:
+        return {"table_call_one_speed": Figure(None, f"the goal is for {FORCES_UNITS} units; measured for {units}")}
+    return {"table_call_one_speed": Figure(table_call * 1e6)}
+
+
+def car_figures(mono: Sequence[float], graph: Sequence[float], bare: Sequence[float]) -> dict[str, Figure]:
+    """The figures CAR_GOALS read, from each run's real-time factors (a run: monolithic,
+    graph and bare chain, in this order)."""
+    return {
+        "monolithic_real_time_factor": Figure(float(np.median(mono))),
+        "graph_over_bare_chain": Figure(float(np.median(np.array(graph) / np.array(bare)))),
+    }
+
+
+def graph_figures(graph: Mapping[str, Sequence[float]], bare: Mapping[str, Sequence[float]]) -> dict[str, Figure]:
+    """The figures GRAPH_GOALS read, from each run's real-time factors per mode (GRAPH_MODES)."""
+    found = {
+        f"graph_over_bare_chain_{mode.replace(' ', '_')}": Figure(
+            float(np.median(np.array(graph[mode]) / np.array(bare[mode])))
+        )
+        for mode in GRAPH_MODES
+    }
+    found["blocks_over_per_step"] = Figure(float(np.median(np.array(graph["blocks"]) / np.array(graph["per step"]))))
+    return found
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -102,7 +193,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "a run that would not fit is refused",
     )
     parser.add_argument("--config", type=Path, default=DEFAULT_ELECTROMAGNETICS, help="electromagnetics YAML")
-    parser.add_argument("--units", type=int, default=48, help="magnet units per call (default: %(default)s)")
+    parser.add_argument(
+        "--units", type=int, default=FORCES_UNITS, help="forces: magnet units per call (default: %(default)s)"
+    )
     parser.add_argument(
         "--repeat", type=int, default=7, help="timing repeats; the minimum is reported (default: %(default)s)"
     )
@@ -161,11 +254,10 @@ def bench_car(args: argparse.Namespace) -> int:
                 f"({report.wall_time:.1f} s wall with start-up);  bare chain: {bare[-1]:.2f}"
             )
     m, g, b = (float(np.median(x)) for x in (mono, graph, bare))
-    print(
-        f"median of {args.runs}, real-time factors: monolithic {m:.1f} (goal >= 100), graph {g:.2f}, bare chain {b:.2f}"
-    )
-    print(f"graph / bare chain: {float(np.median(np.array(graph) / np.array(bare))):.3f} (goal >= 0.80)")
+    print(f"median of {args.runs}, real-time factors: monolithic {m:.1f}, graph {g:.2f}, bare chain {b:.2f}")
+    print(f"graph / bare chain: {float(np.median(np.array(graph) / np.array(bare))):.3f}")
     print(f"graph / monolithic: {float(np.median(np.array(graph) / np.array(mono))):.3f}")
+    print("\n".join(goal_lines(CAR_GOALS, car_figures(mono, graph, bare))))
     return 0
 
 
@@ -206,7 +298,7 @@ def bench_forces(args: argparse.Namespace) -> int:
         )
     print(f"machine: {machine()}")
     print(f"force tables, {n} units per call (min of {args.repeat} x {number} calls):")
-    print(f"  one forward speed for all units : {t_fast * 1e6:8.1f} us per call   (goal <= 30 us)")
+    print(f"  one forward speed for all units : {t_fast * 1e6:8.1f} us per call")
     print(f"  a speed per unit                : {t_general * 1e6:8.1f} us per call")
     print(f"  reference np.sin on {n} floats   : {t_ref * 1e6:8.2f} us  -> table call = {t_fast / t_ref:.0f} x np.sin")
     print(
@@ -214,6 +306,7 @@ def bench_forces(args: argparse.Namespace) -> int:
         f"  -> table is {t_model * n / t_fast:,.0f} x faster for {n} units"
     )
     print(f"  table error against the model (4 units): lift {err_lift:.1e}, damping {err_damp:.1e} (relative)")
+    print("\n".join(goal_lines(FORCES_GOALS, forces_figures(n, t_fast))))
     return 0
 
 
@@ -275,7 +368,7 @@ def bench_graph(args: argparse.Namespace) -> int:
     alternating in one run."""
     print(f"machine: {machine()}")
     base, _ = load_scenario(DEFAULT_SCENARIO, [f"run.duration={args.duration}"])
-    modes = {"blocks": base.run.coupling_steps, "per step": 1}
+    modes = dict(zip(GRAPH_MODES, (base.run.coupling_steps, 1), strict=True))
     h = base.run.time_step
     print(
         f"single-unit rig, {base.run.n_steps} steps of {h * 1e3:g} ms with recording, exchanges every "
@@ -304,8 +397,9 @@ def bench_graph(args: argparse.Namespace) -> int:
     for mode in modes:
         print(
             f"  {mode:8s}: graph {float(np.median(g[mode])):.3f}x real time, graph / bare chain "
-            f"{float(np.median(r[mode])):.2f} (goal >= 0.80)"
+            f"{float(np.median(r[mode])):.2f}"
         )
     speedup = float(np.median(g["blocks"] / g["per step"]))
-    print(f"blocks / per step through the graph: {speedup:.1f}x (goal >= 10)")
+    print(f"blocks / per step through the graph: {speedup:.1f}x")
+    print("\n".join(goal_lines(GRAPH_GOALS, graph_figures(graph, bare))))
     return 0
