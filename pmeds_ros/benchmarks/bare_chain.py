@@ -16,187 +16,252 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-import rclpy
 from pmeds_msgs.msg import MagnetForces, TrackExcitation, UnitKinematics, VehicleState
-from rclpy.executors import ExternalShutdownException
-from rclpy.node import Node
+from rclpy.duration import Duration
+from rclpy.publisher import Publisher
+from rclpy.subscription import Subscription
 from rosgraph_msgs.msg import Clock
 
 from pmeds_ros.interface import topics
 from pmeds_ros.interface.convert import field_names, pack
 from pmeds_ros.interface.status import Ready, report
-from pmeds_ros.nodes.base import qos_profile, stamp
+from pmeds_ros.nodes.base import stamp
+from pmeds_ros.nodes.client import Client, graph_client
 from pmeds_ros.nodes.runtime import FastLoop
 from pmeds_ros.physics.electromagnetics.magnet_forces import ForceSample
 from pmeds_ros.physics.track.irregularity import UnitExcitation
 from pmeds_ros.physics.vehicles.vehicle import Kinematics
 
-DATA_QOS = qos_profile(topics.DATA)
+# every topic of the chain is a data topic of the table (topics.DATA QoS), as in the rig
 CLOCK, UNIT_KINEMATICS, TRACK_EXCITATION = topics.CLOCK.path, topics.UNIT_KINEMATICS.path, topics.TRACK_EXCITATION.path
 MAGNET_FORCES, VEHICLE_STATE = topics.MAGNET_FORCES.path, topics.VEHICLE_STATE.path
 
 H_NS = 1_000_000
 
 
-def _filled(msg: object, fields: list[str], n: int) -> object:
+def _filled(msg: Any, fields: list[str], n: int) -> Any:
     """Every field an array('d') of n values, as the rig's nodes fill them (convert.pack)."""
     for name in fields:
         setattr(msg, name, pack(np.full(n, 0.01)))
     return msg
 
 
-ROLES = ("dynamics", "track", "forces", "sink", "metrics")
+@dataclass(frozen=True)
+class Chain:
+    """The chain's sizes: steps of the run, coordinates, magnet units, steps per track
+    message (SPAN) and per block (BLOCK)."""
+
+    n_steps: int
+    n_dof: int
+    n_units: int
+    span: int
+    block: int = 1
 
 
-def run_role(role: str, n_steps: int, n_dof: int, n_units: int, span: int, block: int = 1) -> int:
-    rclpy.init()
-    node = Node(f"bench_{role}")
-    subs: list[Any] = []
-    state: dict[str, float] = {"k": -1, "done": 0, "covered": -1, "forces": -1}
+class Role:
+    """One process of the chain: a graph client's node, the data subscriptions its
+    FastLoop serves, and the last step the track messages received cover."""
 
-    def on_track(msg: TrackExcitation) -> None:
-        state["covered"] = max(state["covered"], msg.step + msg.rows - 1)
+    def __init__(self, client: Client, chain: Chain) -> None:
+        self.client, self.node, self.chain = client, client.node, chain
+        self.subs: list[Subscription] = []
+        self.covered = -1
 
-    try:
-        if role == "dynamics":
-            pub_clock = node.create_publisher(Clock, CLOCK, DATA_QOS)
-            pub_kin = node.create_publisher(UnitKinematics, UNIT_KINEMATICS, DATA_QOS)
-            pub_state = node.create_publisher(VehicleState, VEHICLE_STATE, DATA_QOS)
-            kin = _filled(UnitKinematics(), list(field_names(Kinematics)), n_units)
-            vs = VehicleState()
+    def subscribe(self, path: str, callback: Any, raw: bool = False) -> Subscription:
+        """A data subscription (the table's type and QoS) served by the loop."""
+        sub = self.client.subscribe(path, callback, raw=raw)
+        self.subs.append(sub)
+        return sub
 
-            def fill_state(rows: int) -> None:
-                _filled(vs, ["position", "velocity", "acceleration"], n_dof * rows)
-                vs.gap = pack(np.full(n_units * rows, 0.01))
-                vs.rows = rows
+    def advertise(self, path: str) -> Publisher:
+        return self.client.advertise(path)
 
-            fill_state(block)
+    def on_track(self, msg: TrackExcitation) -> None:
+        self.covered = max(self.covered, msg.step + msg.rows - 1)
 
-            def begin(k: int) -> None:
-                state["k"] = k
-                t = stamp(k, H_NS)
-                pub_clock.publish(Clock(clock=t))
-                kin.header.stamp, kin.step = t, k  # type: ignore[attr-defined]
-                pub_kin.publish(kin)
+    def run(self) -> None:
+        """Serve the subscriptions until SIGINT."""
+        loop = FastLoop(self.node, self.subs)
+        try:
+            while self.client.ok() and loop.spin_once(0.05):
+                pass
+        finally:
+            loop.destroy()
 
-            def advance() -> None:
-                k = int(state["k"])
-                if state["forces"] != k or state["covered"] < min(k + block, n_steps):
-                    return
-                if k < n_steps:
-                    begin(k + block)
-                rows = min(block, n_steps - k + 1)
-                if rows != vs.rows:
-                    fill_state(rows)
-                vs.header.stamp, vs.step = stamp(k, H_NS), k
-                pub_state.publish(vs)
-                if k >= n_steps:
-                    state["done"] = 1
 
-            def on_forces(msg: MagnetForces) -> None:
-                if msg.step == state["k"]:
-                    state["forces"] = msg.step
-                    advance()
+class Dynamics(Role):
+    """Publishes /clock and UnitKinematics at a block's first step, then, once it has the
+    block's forces and track, the block's VehicleState and the next block's start; times
+    the whole run and prints `BENCH_RESULT <steps per second>`."""
 
-            def on_track_dynamics(msg: TrackExcitation) -> None:
-                on_track(msg)
-                advance()
+    def __init__(self, client: Client, chain: Chain) -> None:
+        super().__init__(client, chain)
+        self.k, self.forces, self.done = -1, -1, False
+        self.pub_clock = self.advertise(CLOCK)
+        self.pub_kin = self.advertise(UNIT_KINEMATICS)
+        self.pub_state = self.advertise(VEHICLE_STATE)
+        self.kin = _filled(UnitKinematics(), list(field_names(Kinematics)), chain.n_units)
+        self.vs = VehicleState()
+        self.fill_state(chain.block)
+        self.sub_forces = self.subscribe(MAGNET_FORCES, self.on_forces)
+        self.sub_track = self.subscribe(TRACK_EXCITATION, self.on_track_dynamics)
 
-            sub = node.create_subscription(MagnetForces, MAGNET_FORCES, on_forces, DATA_QOS)
-            sub_track = node.create_subscription(TrackExcitation, TRACK_EXCITATION, on_track_dynamics, DATA_QOS)
-            loop = FastLoop(node, [sub, sub_track])
+    def fill_state(self, rows: int) -> None:
+        _filled(self.vs, ["position", "velocity", "acceleration"], self.chain.n_dof * rows)
+        self.vs.gap = pack(np.full(self.chain.n_units * rows, 0.01))
+        self.vs.rows = rows
+
+    def begin(self, k: int) -> None:
+        self.k = k
+        t = stamp(k, H_NS)
+        self.pub_clock.publish(Clock(clock=t))
+        self.kin.header.stamp, self.kin.step = t, k
+        self.pub_kin.publish(self.kin)
+
+    def advance(self) -> None:
+        k, block, n_steps = self.k, self.chain.block, self.chain.n_steps
+        if self.forces != k or self.covered < min(k + block, n_steps):
+            return
+        if k < n_steps:
+            self.begin(k + block)
+        rows = min(block, n_steps - k + 1)
+        if rows != self.vs.rows:
+            self.fill_state(rows)
+        self.vs.header.stamp, self.vs.step = stamp(k, H_NS), k
+        self.pub_state.publish(self.vs)
+        if k >= n_steps:
+            self.done = True
+
+    def on_forces(self, msg: MagnetForces) -> None:
+        if msg.step == self.k:
+            self.forces = msg.step
+            self.advance()
+
+    def on_track_dynamics(self, msg: TrackExcitation) -> None:
+        self.on_track(msg)
+        self.advance()
+
+    def run(self) -> None:
+        loop = FastLoop(self.node, self.subs)
+        try:
             while not (
-                pub_clock.get_subscription_count() >= 2
-                and pub_kin.get_subscription_count() >= 2
-                and pub_state.get_subscription_count() >= 2
-                and sub.get_publisher_count() >= 1
-                and sub_track.get_publisher_count() >= 1
+                self.pub_clock.get_subscription_count() >= 2
+                and self.pub_kin.get_subscription_count() >= 2
+                and self.pub_state.get_subscription_count() >= 2
+                and self.sub_forces.get_publisher_count() >= 1
+                and self.sub_track.get_publisher_count() >= 1
             ):
                 loop.spin_once(0.02)
             time.sleep(1.0)  # let the others finish matching
-            report(Ready(node.get_name()))
+            report(Ready(self.node.get_name()))
             start = time.perf_counter()
-            begin(0)
-            while not state["done"]:
+            self.begin(0)
+            while not self.done:
                 loop.spin_once(1.0)
             elapsed = time.perf_counter() - start
-            print(f"BENCH_RESULT {n_steps / elapsed:.3f}", flush=True)
-            for pub in (pub_clock, pub_kin, pub_state):
-                pub.wait_for_all_acked(rclpy.duration.Duration(seconds=5.0))
-        elif role == "track":
-            pub = node.create_publisher(TrackExcitation, TRACK_EXCITATION, DATA_QOS)
-            fields = list(field_names(UnitExcitation))
-            msg = _filled(TrackExcitation(), fields, n_units * (span + 1))
+            print(f"BENCH_RESULT {self.chain.n_steps / elapsed:.3f}", flush=True)
+            for pub in (self.pub_clock, self.pub_kin, self.pub_state):
+                pub.wait_for_all_acked(Duration(seconds=5.0))
+        finally:
+            loop.destroy()
 
-            def send(k: int) -> None:
-                rows = min(span, n_steps - k) + 1
-                if rows != msg.rows:  # type: ignore[attr-defined]
-                    _filled(msg, fields, n_units * rows)
-                msg.header.stamp, msg.step, msg.rows = stamp(k, H_NS), k, rows  # type: ignore[attr-defined]
-                pub.publish(msg)
 
-            def on_clock(clock: Clock) -> None:
-                k = round((clock.clock.sec * 1_000_000_000 + clock.clock.nanosec) / H_NS)
-                if k % span:
-                    return  # spans are whole blocks, as the track node's
-                if k == 0:
-                    send(0)
-                if k + span < n_steps:
-                    send(k + span)
+class Track(Role):
+    """Answers the clock with TrackExcitation messages of SPAN steps, one message ahead."""
 
-            subs.append(node.create_subscription(Clock, CLOCK, on_clock, DATA_QOS))
-        elif role == "forces":
-            pub = node.create_publisher(MagnetForces, MAGNET_FORCES, DATA_QOS)
-            out = _filled(MagnetForces(), list(field_names(ForceSample)), n_units)
-            waiting: list[int] = []
+    def __init__(self, client: Client, chain: Chain) -> None:
+        super().__init__(client, chain)
+        self.pub = self.advertise(TRACK_EXCITATION)
+        self.fields = list(field_names(UnitExcitation))
+        self.msg = _filled(TrackExcitation(), self.fields, chain.n_units * (chain.span + 1))
+        self.subscribe(CLOCK, self.on_clock)
 
-            def answer() -> None:
-                while waiting and waiting[0] <= state["covered"]:
-                    k = waiting.pop(0)
-                    out.header.stamp, out.step = stamp(k, H_NS), k  # type: ignore[attr-defined]
-                    pub.publish(out)
+    def send(self, k: int) -> None:
+        rows = min(self.chain.span, self.chain.n_steps - k) + 1
+        if rows != self.msg.rows:
+            _filled(self.msg, self.fields, self.chain.n_units * rows)
+        self.msg.header.stamp, self.msg.step, self.msg.rows = stamp(k, H_NS), k, rows
+        self.pub.publish(self.msg)
 
-            def on_kinematics(m: UnitKinematics) -> None:
-                waiting.append(m.step)
-                answer()
+    def on_clock(self, clock: Clock) -> None:
+        k = round((clock.clock.sec * 1_000_000_000 + clock.clock.nanosec) / H_NS)
+        span = self.chain.span
+        if k % span:
+            return  # spans are whole blocks, as the track node's
+        if k == 0:
+            self.send(0)
+        if k + span < self.chain.n_steps:
+            self.send(k + span)
 
-            def on_track_forces(m: TrackExcitation) -> None:
-                on_track(m)
-                answer()
 
-            subs.append(node.create_subscription(UnitKinematics, UNIT_KINEMATICS, on_kinematics, DATA_QOS))
-            subs.append(node.create_subscription(TrackExcitation, TRACK_EXCITATION, on_track_forces, DATA_QOS))
-        elif role == "sink":
-            for msgtype, topic in (
-                (Clock, CLOCK),
-                (UnitKinematics, UNIT_KINEMATICS),
-                (TrackExcitation, TRACK_EXCITATION),
-                (MagnetForces, MAGNET_FORCES),
-                (VehicleState, VEHICLE_STATE),
-            ):
-                subs.append(node.create_subscription(msgtype, topic, lambda data: None, DATA_QOS, raw=True))
-        elif role == "metrics":
-            subs.append(node.create_subscription(VehicleState, VEHICLE_STATE, lambda msg: None, DATA_QOS))
-        else:
-            raise ValueError(f"unknown role {role}; the roles: {', '.join(ROLES)}")
-        if subs:
-            loop = FastLoop(node, subs)
-            while rclpy.ok() and loop.spin_once(0.05):
-                pass
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+class Forces(Role):
+    """Answers each UnitKinematics with MagnetForces once the track covers its step."""
+
+    def __init__(self, client: Client, chain: Chain) -> None:
+        super().__init__(client, chain)
+        self.pub = self.advertise(MAGNET_FORCES)
+        self.out = _filled(MagnetForces(), list(field_names(ForceSample)), chain.n_units)
+        self.waiting: list[int] = []
+        self.subscribe(UNIT_KINEMATICS, self.on_kinematics)
+        self.subscribe(TRACK_EXCITATION, self.on_track_forces)
+
+    def answer(self) -> None:
+        while self.waiting and self.waiting[0] <= self.covered:
+            k = self.waiting.pop(0)
+            self.out.header.stamp, self.out.step = stamp(k, H_NS), k
+            self.pub.publish(self.out)
+
+    def on_kinematics(self, m: UnitKinematics) -> None:
+        self.waiting.append(m.step)
+        self.answer()
+
+    def on_track_forces(self, m: TrackExcitation) -> None:
+        self.on_track(m)
+        self.answer()
+
+
+class Sink(Role):
+    """Subscribes to every topic as raw bytes: the recorder's load without the writing."""
+
+    def __init__(self, client: Client, chain: Chain) -> None:
+        super().__init__(client, chain)
+        for path in (CLOCK, UNIT_KINEMATICS, TRACK_EXCITATION, MAGNET_FORCES, VEHICLE_STATE):
+            self.subscribe(path, lambda data: None, raw=True)
+
+
+class Metrics(Role):
+    """Subscribes to VehicleState: the metrics node's load without the metrics."""
+
+    def __init__(self, client: Client, chain: Chain) -> None:
+        super().__init__(client, chain)
+        self.subscribe(VEHICLE_STATE, lambda msg: None)
+
+
+ROLES: dict[str, type[Role]] = {
+    "dynamics": Dynamics,
+    "track": Track,
+    "forces": Forces,
+    "sink": Sink,
+    "metrics": Metrics,
+}
+
+
+def run_role(role: str, n_steps: int, n_dof: int, n_units: int, span: int, block: int = 1) -> int:
+    """Run one role of the chain in this process until it is done (dynamics) or SIGINT."""
+    if role not in ROLES:
+        raise ValueError(f"unknown role {role}; the roles: {', '.join(ROLES)}")
+    with graph_client(f"bench_{role}") as client:
+        ROLES[role](client, Chain(n_steps, n_dof, n_units, span, block)).run()
     return 0
 
 
 if __name__ == "__main__":
     cli = argparse.ArgumentParser(description="one role of the bare chain (a bad command line exits 2)")
-    cli.add_argument("role", choices=ROLES)
+    cli.add_argument("role", choices=list(ROLES))
     cli.add_argument("numbers", nargs="+", type=int, metavar="N", help="N_STEPS N_DOF N_UNITS SPAN [BLOCK]")
     parsed = cli.parse_args()
     sys.exit(run_role(parsed.role, *parsed.numbers))

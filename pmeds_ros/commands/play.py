@@ -10,17 +10,15 @@ metrics are transient local as in a live run.
 from __future__ import annotations
 
 import argparse
-import os
 import time
 from pathlib import Path
-from typing import Any
 
 from rosbags.rosbag2 import Reader, ReaderError
 
 from pmeds_ros.commands.argument_types import non_negative
 from pmeds_ros.errors import CommandFailedError, UsageError
 from pmeds_ros.interface.exit_codes import ExitCode
-from pmeds_ros.interface.topics import BY_PATH, DATA, RUN_CONFIG
+from pmeds_ros.interface.topics import RUN_CONFIG
 
 HELP = "republish a bag's topics with /clock, paced on its simulated time (like ros2 bag play)"
 DESCRIPTION = (
@@ -61,57 +59,45 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def execute(args: argparse.Namespace) -> int:
     if not (args.bag / "metadata.yaml").is_file():
         raise CommandFailedError(f"{args.bag}: not a rosbag2 bag (no metadata.yaml)")
-    if args.domain_id is not None:
-        os.environ["ROS_DOMAIN_ID"] = str(args.domain_id)
-    if args.discovery_range is not None:
-        os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = args.discovery_range
-    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-    import rclpy
-    from rclpy.node import Node
+    from rclpy.duration import Duration
 
-    from pmeds_ros.nodes.base import message_class, qos_profile
+    from pmeds_ros.nodes.client import graph_client
 
-    rclpy.init()
-    node: Any = Node("pmeds_play")
     count = 0
-    try:
-        with Reader(args.bag) as reader:
-            conns = [
-                c for c in reader.connections if c.msgcount > 0 and (args.topics is None or c.topic in args.topics)
-            ]
-            missing = set(args.topics or []) - {c.topic for c in conns}
-            if missing:
-                raise UsageError(f"{args.bag} has no topic {', '.join(sorted(missing))}")
-            pubs = {}
-            for c in conns:
-                qos = BY_PATH[c.topic].qos if c.topic in BY_PATH else DATA
-                pubs[c.topic] = node.create_publisher(message_class(c.msgtype), c.topic, qos_profile(qos))
-            deadline = time.monotonic() + args.timeout
-            while any(p.get_subscription_count() < args.wait_for_subscribers for p in pubs.values()):
-                if time.monotonic() > deadline:
-                    short = [t for t, p in pubs.items() if p.get_subscription_count() < args.wait_for_subscribers]
-                    raise CommandFailedError(f"no {args.wait_for_subscribers} subscribers on {', '.join(short)}")
-                rclpy.spin_once(node, timeout_sec=0.05)
-            start_wall, first = time.perf_counter(), None
-            for conn, t, raw in reader.messages(connections=conns):
-                if conn.topic != RUN_CONFIG.path:  # log time 0: a run's configuration comes first
-                    first = t if first is None else first
-                    if args.rate > 0:
-                        delay = start_wall + (t - first) * 1e-9 / args.rate - time.perf_counter()
-                        if delay > 0:
-                            time.sleep(delay)
-                pubs[conn.topic].publish(bytes(raw))
-                count += 1
-            for p in pubs.values():
-                p.wait_for_all_acked(rclpy.duration.Duration(seconds=10.0))
-    except KeyboardInterrupt:
+    with graph_client("pmeds_play", args.domain_id, args.discovery_range) as client:
+        try:
+            with Reader(args.bag) as reader:
+                conns = [
+                    c for c in reader.connections if c.msgcount > 0 and (args.topics is None or c.topic in args.topics)
+                ]
+                missing = set(args.topics or []) - {c.topic for c in conns}
+                if missing:
+                    raise UsageError(f"{args.bag} has no topic {', '.join(sorted(missing))}")
+                # the table's QoS (data topics' for the others), the recorded type
+                pubs = {c.topic: client.advertise(c.topic, type_name=c.msgtype) for c in conns}
+                deadline = time.monotonic() + args.timeout
+                while any(p.get_subscription_count() < args.wait_for_subscribers for p in pubs.values()):
+                    if time.monotonic() > deadline:
+                        short = [t for t, p in pubs.items() if p.get_subscription_count() < args.wait_for_subscribers]
+                        raise CommandFailedError(f"no {args.wait_for_subscribers} subscribers on {', '.join(short)}")
+                    client.spin_once(0.05)
+                start_wall, first = time.perf_counter(), None
+                for conn, t, raw in reader.messages(connections=conns):
+                    if conn.topic != RUN_CONFIG.path:  # log time 0: a run's configuration comes first
+                        first = t if first is None else first
+                        if args.rate > 0:
+                            delay = start_wall + (t - first) * 1e-9 / args.rate - time.perf_counter()
+                            if delay > 0:
+                                time.sleep(delay)
+                    pubs[conn.topic].publish(bytes(raw))
+                    count += 1
+                for p in pubs.values():
+                    p.wait_for_all_acked(Duration(seconds=10.0))
+        except (ReaderError, OSError, ValueError, KeyError) as exc:  # a truncated bag, a missing MCAP file
+            print(f"pmeds-ros play: {args.bag}: cannot be read after {count} messages: {exc}".replace("\n", " "))
+            return ExitCode.FAILED
+    if client.interrupted:
         print(f"pmeds-ros play: interrupted after {count} messages")
         return ExitCode.INTERRUPTED
-    except (ReaderError, OSError, ValueError, KeyError) as exc:  # a truncated bag, a missing MCAP file
-        print(f"pmeds-ros play: {args.bag}: cannot be read after {count} messages: {exc}".replace("\n", " "))
-        return ExitCode.FAILED
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
     print(f"pmeds-ros play: published {count} messages from {args.bag}")
     return 0

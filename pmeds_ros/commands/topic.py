@@ -13,12 +13,15 @@ import os
 import sys
 import time
 from array import array
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import yaml
 
 from pmeds_ros.interface.exit_codes import ExitCode
 from pmeds_ros.interface.topics import VEHICLE_STATE
+
+if TYPE_CHECKING:
+    from pmeds_ros.nodes.client import Client
 
 HELP = "watch a running rig: list topics, echo messages as YAML, measure rates (like ros2 topic)"
 DESCRIPTION = (
@@ -63,72 +66,66 @@ def to_plain(value: Any) -> Any:
 
 
 def execute(args: argparse.Namespace) -> int:
-    if args.domain_id is not None:
-        os.environ["ROS_DOMAIN_ID"] = str(args.domain_id)
-    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-    import rclpy
-    from rclpy.executors import ExternalShutdownException
-    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-
-    from pmeds_ros.nodes.base import message_class
+    from pmeds_ros.nodes.client import graph_client
 
     args.topic = getattr(args, "topic", None)
     args.once = getattr(args, "once", False)
     args.count = getattr(args, "count", 0)
-    rclpy.init(args=[])
-    node = rclpy.create_node(f"pmeds_topic_{os.getpid()}")
-    try:
-        start = time.monotonic()
-        deadline = start + args.timeout
-        types: dict[str, list[str]] = {}
-        changed = start
-        while time.monotonic() < deadline:
-            rclpy.spin_once(node, timeout_sec=0.1)
-            now_types = dict(node.get_topic_names_and_types())
-            if now_types != types:
-                types, changed = now_types, time.monotonic()
-            if args.action != "list" and args.topic in types:
-                break
-            # list: discovery has settled once nothing new appeared for a second
-            if args.action == "list" and time.monotonic() - start > 3.0 and time.monotonic() - changed > 1.0:
-                break
-        if args.action == "list":
-            for name in sorted(types):
-                print(f"{name} [{', '.join(types[name])}]")
-            return 0
-        if args.topic not in types:
-            print(f"pmeds-ros topic: {args.topic} not seen within {args.timeout:g} s", file=sys.stderr)
-            return ExitCode.FAILED
-        cls = message_class(types[args.topic][0])
-        # transient local where the publisher offers it, so late joiners get latched values
-        offered = node.get_publishers_info_by_topic(args.topic)
-        latched = any(p.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL for p in offered)
-        qos = QoSProfile(
-            depth=100,
-            reliability=ReliabilityPolicy.RELIABLE,
-            durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE,
-        )
-        state = {"n": 0, "t0": time.monotonic(), "window": 0}
-        limit = 1 if args.once else args.count
+    with graph_client(f"pmeds_topic_{os.getpid()}", args.domain_id) as client:
+        return watch(client, args)
+    return 0  # Ctrl-C
 
-        def on_message(msg: Any) -> None:
-            state["n"] += 1
-            if args.action == "echo":
-                sys.stdout.write(yaml.safe_dump(to_plain(msg), sort_keys=False, width=200) + "---\n")
-                sys.stdout.flush()
-            else:
-                state["window"] += 1
-                now = time.monotonic()
-                if now - state["t0"] >= 1.0:
-                    print(f"average rate: {state['window'] / (now - state['t0']):.2f} Hz", flush=True)
-                    state["t0"], state["window"] = now, 0
 
-        node.create_subscription(cls, args.topic, on_message, qos)
-        while rclpy.ok() and not (limit and state["n"] >= limit):
-            rclpy.spin_once(node, timeout_sec=0.2)
+def watch(client: Client, args: argparse.Namespace) -> int:
+    """`list`, `echo` or `hz` with the client's node; the exit status."""
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+
+    node = client.node
+    start = time.monotonic()
+    deadline = start + args.timeout
+    types: dict[str, list[str]] = {}
+    changed = start
+    while time.monotonic() < deadline:
+        client.spin_once(0.1)
+        now_types = dict(node.get_topic_names_and_types())
+        if now_types != types:
+            types, changed = now_types, time.monotonic()
+        if args.action != "list" and args.topic in types:
+            break
+        # list: discovery has settled once nothing new appeared for a second
+        if args.action == "list" and time.monotonic() - start > 3.0 and time.monotonic() - changed > 1.0:
+            break
+    if args.action == "list":
+        for name in sorted(types):
+            print(f"{name} [{', '.join(types[name])}]")
         return 0
-    except (KeyboardInterrupt, ExternalShutdownException):
-        return 0
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+    if args.topic not in types:
+        print(f"pmeds-ros topic: {args.topic} not seen within {args.timeout:g} s", file=sys.stderr)
+        return ExitCode.FAILED
+    # transient local where the publisher offers it, so late joiners get latched values
+    offered = node.get_publishers_info_by_topic(args.topic)
+    latched = any(p.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL for p in offered)
+    qos = QoSProfile(
+        depth=100,
+        reliability=ReliabilityPolicy.RELIABLE,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE,
+    )
+    state = {"n": 0, "t0": time.monotonic(), "window": 0}
+    limit = 1 if args.once else args.count
+
+    def on_message(msg: Any) -> None:
+        state["n"] += 1
+        if args.action == "echo":
+            sys.stdout.write(yaml.safe_dump(to_plain(msg), sort_keys=False, width=200) + "---\n")
+            sys.stdout.flush()
+        else:
+            state["window"] += 1
+            now = time.monotonic()
+            if now - state["t0"] >= 1.0:
+                print(f"average rate: {state['window'] / (now - state['t0']):.2f} Hz", flush=True)
+                state["t0"], state["window"] = now, 0
+
+    client.subscribe(args.topic, on_message, type_name=types[args.topic][0], qos=qos)
+    while client.ok() and not (limit and state["n"] >= limit):
+        client.spin_once(0.2)
+    return 0

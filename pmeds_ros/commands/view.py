@@ -20,7 +20,7 @@ from pathlib import Path
 from typing import Any
 
 from pmeds_ros.interface.foxglove_layout import CAR_FRAME, LAYOUT_FILE
-from pmeds_ros.interface.topics import BY_PATH, CLOCK, DATA, FRAME, NAMESPACE, RUN_CONFIG
+from pmeds_ros.interface.topics import CLOCK, FRAME, NAMESPACE, RUN_CONFIG
 
 HELP = "show a running rig in the Foxglove app: a Foxglove WebSocket bridge on localhost"
 DESCRIPTION = (
@@ -52,17 +52,12 @@ def execute(args: argparse.Namespace) -> int:
 
         print(f"wrote {write_layout(Path(args.write_layout))}")
         return 0
-    if args.domain_id is not None:
-        os.environ["ROS_DOMAIN_ID"] = str(args.domain_id)
-    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     import foxglove
-    import rclpy
     from foxglove.channels import FrameTransformChannel
     from foxglove.messages import FrameTransform, Quaternion, Timestamp, Vector3
-    from rclpy.executors import ExternalShutdownException
 
     from pmeds_ros.bagio import stamp_ns, stamp_offset, typestore
-    from pmeds_ros.nodes.base import message_class, qos_profile
+    from pmeds_ros.nodes.client import Client, graph_client
 
     store = typestore()
     try:
@@ -70,17 +65,15 @@ def execute(args: argparse.Namespace) -> int:
     except RuntimeError as exc:
         print(f"pmeds-ros view: cannot serve on {args.host}:{args.port}: {exc}", file=sys.stderr)
         return 2
-    print(f"pmeds-ros view: serving ws://{args.host}:{server.port} (domain {os.environ.get('ROS_DOMAIN_ID', 0)})")
+    domain = args.domain_id if args.domain_id is not None else os.environ.get("ROS_DOMAIN_ID", 0)
+    print(f"pmeds-ros view: serving ws://{args.host}:{server.port} (domain {domain})")
     print(f"pmeds-ros view: in Foxglove, open a Foxglove WebSocket connection there; layout config/{LAYOUT_FILE.name}")
     sys.stdout.flush()
     car = FrameTransformChannel(CAR_FRAME_TOPIC)
     state: dict[str, float] = {"clock": 0.0, "speed": 0.0}
-
-    rclpy.init(args=[])
-    node = rclpy.create_node(f"pmeds_view_{os.getpid()}")
     bridged: dict[str, Any] = {}
 
-    def bridge(topic: str, type_name: str) -> None:
+    def bridge(client: Client, topic: str, type_name: str) -> None:
         msgdef, _ = store.generate_msgdef(type_name, ros_version=2)
         channel = foxglove.Channel(
             topic,
@@ -108,23 +101,19 @@ def execute(args: argparse.Namespace) -> int:
                 state["speed"] = float(config.speed)
             channel.log(data, log_time=t)  # raw subscriptions hand over bytes: no copy
 
-        qos = qos_profile(BY_PATH[topic].qos if topic in BY_PATH else DATA)
-        bridged[topic] = node.create_subscription(message_class(type_name), topic, forward, qos, raw=True)
+        bridged[topic] = client.subscribe(topic, forward, type_name=type_name, raw=True)  # the table's QoS
 
     try:
-        last = 0.0
-        while rclpy.ok():
-            if time.monotonic() - last > 0.5:  # topics appear as the run's nodes start
-                last = time.monotonic()
-                for topic, types in node.get_topic_names_and_types():
-                    mine = topic.startswith(NAMESPACE + "/") or topic == CLOCK.path
-                    if mine and topic not in bridged and len(types) == 1 and types[0] in store.fielddefs:
-                        bridge(topic, types[0])
-            rclpy.spin_once(node, timeout_sec=0.05)
-        return 0
-    except (KeyboardInterrupt, ExternalShutdownException):
-        return 0
+        with graph_client(f"pmeds_view_{os.getpid()}", args.domain_id) as client:
+            last = 0.0
+            while client.ok():
+                if time.monotonic() - last > 0.5:  # topics appear as the run's nodes start
+                    last = time.monotonic()
+                    for topic, types in client.node.get_topic_names_and_types():
+                        mine = topic.startswith(NAMESPACE + "/") or topic == CLOCK.path
+                        if mine and topic not in bridged and len(types) == 1 and types[0] in store.fielddefs:
+                            bridge(client, topic, types[0])
+                client.spin_once(0.05)
     finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
         server.stop()
+    return 0
