@@ -22,6 +22,8 @@ from pmeds_ros.physics.electromagnetics.end_damping import end_nodes
 from pmeds_ros.physics.electromagnetics.plate_forces import plate_forces
 from tests.conftest import cli
 
+pytestmark = pytest.mark.graph  # real processes (a Dask cluster of worker processes): the slow tier
+
 SPEC = GridSpec(
     thicknesses=[0.004, RECOMMENDED_THICKNESS],
     gaps=[0.002, 0.005, 0.011],
