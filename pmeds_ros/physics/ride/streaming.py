@@ -28,6 +28,7 @@ from typing import Literal
 import numpy as np
 
 from pmeds_ros.physics.arrays import FloatArray
+from pmeds_ros.physics.blas import single_threaded_blas
 from pmeds_ros.physics.ride.metrics import WINDOW, PointMetrics, sperling_window
 from pmeds_ros.physics.ride.weighting import WeightingFilter
 from pmeds_ros.physics.vehicles.vehicle import MeasuringPoint
@@ -71,6 +72,7 @@ class RideAccumulator:
     def __init__(
         self, measuring_points: dict[str, MeasuringPoint], time_step: float, settle_time: float, n_dof: int
     ) -> None:
+        single_threaded_blas()  # the live node, analyze and the monolithic runner agree bit for bit
         self.names = list(measuring_points)
         self.vertical = np.column_stack([measuring_points[p].vertical for p in self.names])  # (n_dof, points)
         self.lateral = np.column_stack([measuring_points[p].lateral for p in self.names])

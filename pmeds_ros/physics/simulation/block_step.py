@@ -12,18 +12,16 @@ driver hands the block on (the bag ends with the event's step) and then ends the
 the event.
 
 Bit equality between the drivers needs the same floating-point operations in the same
-order: the same functions on the same values, and single-threaded BLAS (a threaded BLAS
-splits the products differently with the machine's load). `build_rig` sets the process's
-BLAS to one thread.
+order: the same functions on the same values, and single-threaded BLAS (`physics/blas.py`),
+which `build_rig` sets for the process.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-from threadpoolctl import threadpool_limits
-
 from pmeds_ros.physics.arrays import FloatArray
+from pmeds_ros.physics.blas import single_threaded_blas
 from pmeds_ros.physics.electromagnetics.force_tables import ForceTables
 from pmeds_ros.physics.electromagnetics.magnet_forces import ForceSample, unit_forces
 from pmeds_ros.physics.scenario import GapLimits, Scenario
@@ -65,15 +63,6 @@ class Rig:
     vehicle: Vehicle
     model: LinearModel
     discrete: Discretisation
-
-
-def single_threaded_blas() -> None:
-    """One BLAS thread in this process, for bit-identical blocks whatever the load: numpy's
-    BLAS (the block's products) and scipy's own (the exact step's matrix exponential),
-    which is loaded here first so that the limit reaches it."""
-    import scipy.linalg  # noqa: F401  (loads scipy's BLAS)
-
-    threadpool_limits(limits=1, user_api="blas")
 
 
 def build_rig(scenario: Scenario, tables: ForceTables, vehicle: Vehicle | None = None) -> Rig:
