@@ -11,6 +11,7 @@ ROS imports.
 
 from __future__ import annotations
 
+import json
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -145,7 +146,7 @@ def plan_run(specs: Sequence[NodeSpec], options: Options, places: RunPlaces, fac
         FromRun.BAG: str(places.bag.resolve()),
         FromRun.RUN_NAME: places.name,
         FromRun.GRAPH: ",".join(names),  # each publisher waits for every node that subscribes
-        FromRun.CONSUMERS: ",".join(consumers) or "''",  # YAML: an empty string
+        FromRun.CONSUMERS: ",".join(consumers),
     }
     nodes = tuple(
         PlannedNode(
@@ -178,7 +179,7 @@ def _value(source: Source, options: Options, run: dict[FromRun, str]) -> str:
     if isinstance(source, Option):
         value = getattr(options, source.field)
         return repr(float(value)) if source.kind is float else str(int(value))
-    return run[source]
+    return json.dumps(run[source])  # a YAML string whatever it holds: a run named 123 stays a name
 
 
 def _topic_record(t: Topic) -> dict[str, Any]:

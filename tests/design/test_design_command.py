@@ -27,6 +27,7 @@ def test_default_block_count_is_the_smallest_meeting_the_design_load(model: Elec
     assert capacity(n) >= model.design_load > capacity(n - 1)
 
 
+@pytest.mark.slow
 def test_design_command_writes_plots_tables_and_summary(tmp_path: Path) -> None:
     out = tmp_path / "design"
     result = cli("design", "--only", "blocks", "--out", str(out), "--quiet")
@@ -42,6 +43,7 @@ def test_design_command_writes_plots_tables_and_summary(tmp_path: Path) -> None:
     assert "## Key numbers" in (out / "summary.md").read_text()
 
 
+@pytest.mark.slow
 def test_bad_config_is_one_clear_error_and_exit_2(tmp_path: Path) -> None:
     bad = tmp_path / "em.yaml"
     bad.write_text("array: {n_blocks: 6}\n")
@@ -51,6 +53,7 @@ def test_bad_config_is_one_clear_error_and_exit_2(tmp_path: Path) -> None:
     assert not (tmp_path / "o").exists()
 
 
+@pytest.mark.slow
 def test_design_heave_figure_is_the_heave_damping_against_speed(tmp_path: Path) -> None:
     """`design --only heave`: the figure and table of c_L against speed; the table's values
     are the physics core's at those points (its physics is tested in test_heave_dynamics),
@@ -72,6 +75,7 @@ def test_design_heave_figure_is_the_heave_damping_against_speed(tmp_path: Path) 
     assert table[0][column] > 0 > table[-1][column]
 
 
+@pytest.mark.slow
 def test_design_sway_figure_is_the_sway_damping_against_speed(tmp_path: Path) -> None:
     """`design --only sway`: the figure and table of c_Y against speed, the physics core's
     values (tested in test_sway_dynamics); negative at operating speed."""

@@ -192,6 +192,15 @@ def test_overrides_may_follow_options(tmp_path: Path) -> None:
     assert wrong.returncode == 2 and "unrecognized arguments: --no-such-option" in wrong.stderr
 
 
+def test_a_run_named_like_a_number_keeps_its_name(tmp_path: Path) -> None:
+    """String parameters reach the nodes as YAML strings: rcl reads `-p run_name:=123` as an
+    integer, which the dynamics' string parameter refused at start."""
+    result = cli("run", "--quiet", *UNIT_SHORT, "--bag-dir", str(tmp_path), "--name", "123")
+    assert result.returncode == 0, result.stdout + result.stderr
+    config = by_topic(tmp_path / "123", [RUN_CONFIG.path])[RUN_CONFIG.path][0]
+    assert config.run_name == "123"
+
+
 # ---- checked before the first node starts, one line, no bag -------------
 
 PROFILE_HEADER = "position,vertical,lateral\n"

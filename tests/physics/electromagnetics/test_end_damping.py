@@ -48,6 +48,7 @@ def test_thin_plate_small_speed_coefficient(array: HalbachArray) -> None:
     assert expected < image_force(nodes, TABLE2.gap) / thin_plate_characteristic_speed(thin)
 
 
+@pytest.mark.slow
 def test_converges(array: HalbachArray) -> None:
     grid = SpectralGrid()
     for speed in (0.3, 5.0, 15.0):
@@ -56,6 +57,7 @@ def test_converges(array: HalbachArray) -> None:
         assert coarse == pytest.approx(fine, rel=1e-3)
 
 
+@pytest.mark.slow
 def test_rises_then_falls_with_speed(array: HalbachArray) -> None:
     speeds = np.arange(0.0, 15.01, 0.5)
     f = end_damping_map(array, TABLE2, speeds)["force"][0]
@@ -64,6 +66,7 @@ def test_rises_then_falls_with_speed(array: HalbachArray) -> None:
     assert np.all(np.diff(f[: peak + 1]) > 0) and np.all(np.diff(f[peak:]) < 0)
 
 
+@pytest.mark.slow
 def test_thickness_optimum_moves_thinner_with_speed_and_is_near_8mm_at_5ms(array: HalbachArray) -> None:
     thickness = np.arange(0.002, 0.0401, 0.001)
     nodes = end_nodes(array, TABLE2.gap)
@@ -91,6 +94,7 @@ def test_optimum_in_conductivity(array: HalbachArray) -> None:
     assert 0 < k < sigmas.size - 1
 
 
+@pytest.mark.slow
 def test_declines_with_gap(array: HalbachArray) -> None:
     plates = dataclasses.replace(TABLE2, thickness=0.006)
     gaps = np.arange(0.002, 0.0201, 0.002)

@@ -13,6 +13,8 @@ from pmeds_ros.physics.electromagnetics.force_tables import ForceTables, OutOfTa
 from pmeds_ros.physics.electromagnetics.levitation import track_force_map, track_forces
 from pmeds_ros.physics.electromagnetics.model import Electromagnetics, TableGrid
 
+pytestmark = pytest.mark.slow  # long computations: outside the quick tier
+
 
 @pytest.fixture(scope="module")
 def small_model(model: Electromagnetics) -> Electromagnetics:

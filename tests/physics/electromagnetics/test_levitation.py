@@ -46,6 +46,7 @@ def test_perfect_conductor_limit(array: HalbachArray, track: Plate) -> None:
     assert high.drag / high.lift < 0.01
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("gap,speed", [(0.01, DESIGN_SPEED), (0.004, 100.0), (0.03, 5.0)])
 def test_fourier_integrals_converge(array: HalbachArray, track: Plate, gap: float, speed: float) -> None:
     grid = SpectralGrid()
@@ -59,6 +60,7 @@ def test_fourier_integrals_converge(array: HalbachArray, track: Plate, gap: floa
         assert coarse.drag == pytest.approx(refined.drag, rel=1e-3)
 
 
+@pytest.mark.slow
 def test_wide_array_tends_to_the_two_dimensional_result(array: HalbachArray, track: Plate) -> None:
     wide = replace_array(array, width=20.0)
     f3 = track_forces(wide, track, 0.01, DESIGN_SPEED)

@@ -139,6 +139,7 @@ def test_one_oblique_harmonic_over_a_thin_sheet(speed: float, omega: float) -> N
 @pytest.mark.parametrize(
     "speed,omega", [(5.0, CAR_SWAY), (5.0, MAGNET_MODE), (20.0, BOGIE_SWAY), (50.0, CAR_SWAY), (110.0, MAGNET_MODE)]
 )
+@pytest.mark.slow
 def test_time_domain_eddy_currents(track: Plate, speed: float, omega: float) -> None:
     """An oblique harmonic (the fundamental along x, half a wave across the width) over the
     10 mm aluminium track plate at the trim gap, the source swaying by 1 um: the lateral

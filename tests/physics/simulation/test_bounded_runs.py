@@ -15,6 +15,8 @@ from pmeds_ros.config import CONFIG_DIR, load_scenario
 from pmeds_ros.physics.electromagnetics.force_tables import load_tables
 from pmeds_ros.physics.simulation.monolithic import simulate
 
+pytestmark = pytest.mark.slow  # long computations: outside the quick tier
+
 
 @pytest.mark.parametrize(
     "config,point,speed,bound",

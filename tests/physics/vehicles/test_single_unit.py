@@ -78,6 +78,7 @@ def test_trim_carries_the_weight(scenario: Scenario, tables: ForceTables) -> Non
     assert 0.005 < vehicle.trim_heights[0] < 0.04
 
 
+@pytest.mark.slow
 def test_damping_plates_improve_the_ride(scenario: Scenario, tables: ForceTables) -> None:
     """Seed Sec. 4.1: the damped unit rides better than the magnet fixed to the body. Over
     60 s: the body mode is almost undamped and builds up over the first ~15 s (1 / (zeta
@@ -91,6 +92,7 @@ def test_damping_plates_improve_the_ride(scenario: Scenario, tables: ForceTables
     assert damped["body"].sperling_vertical < rigid["body"].sperling_vertical
 
 
+@pytest.mark.slow
 def test_exchanging_every_10_steps_changes_the_metrics_by_a_few_percent(
     scenario: Scenario, tables: ForceTables
 ) -> None:
