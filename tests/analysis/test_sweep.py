@@ -46,7 +46,8 @@ def test_the_sweep_reports_every_seed_statement_with_its_verdict_from_real_runs(
     agrees with the rows it came from, recomputed here."""
     from pmeds_ros.analysis.point_rows import role_columns
     from pmeds_ros.analysis.report import paper_comparison
-    from pmeds_ros.physics.simulation.block_step import build_vehicle, simulate_metrics
+    from pmeds_ros.physics.simulation.block_step import build_vehicle
+    from pmeds_ros.physics.simulation.monolithic import simulate_metrics
 
     rows = []
     scenario = None

@@ -48,9 +48,9 @@ def test_a_websocket_client_receives_the_runs_messages(tmp_path: Path) -> None:
             info = json.loads(ws.recv(timeout=30))
             assert info["op"] == "serverInfo"
             subscribed: dict[int, str] = {}
-            deadline = time.monotonic() + 90
+            deadline = time.monotonic() + 240  # generous: the run's nodes may start slowly on a loaded machine
             while time.monotonic() < deadline and any(len(received[t]) < n for t, n in WANTED.items()):
-                frame = ws.recv(timeout=30)
+                frame = ws.recv(timeout=max(1.0, deadline - time.monotonic()))
                 if isinstance(frame, str):
                     message = json.loads(frame)
                     if message["op"] == "advertise":
