@@ -44,3 +44,12 @@ def test_topic_names_live_in_the_interface_table() -> None:
         if "/pmeds/" in line
     ]
     assert offenders == []
+
+
+def test_no_issue_numbers_in_code_tests_or_docs() -> None:
+    """Code, tests and docs say what a thing does, not which ticket asked for it."""
+    pattern = re.compile(r"\b(issue|ticket)s? #?\d+", re.IGNORECASE)
+    files = [ROOT / "README.md", *ROOT.glob("docs/*.md"), *ROOT.glob("config/*.yaml")]
+    files += [*ROOT.glob("pmeds_ros/**/*.py"), *ROOT.glob("tests/**/*.py")]
+    cited = [f"{f.relative_to(ROOT)}: {m.group(0)}" for f in files for m in pattern.finditer(f.read_text())]
+    assert not cited, cited

@@ -415,7 +415,7 @@ class DesignStudies:
         )
         return [fig12, fig13]
 
-    # ---- the levitation's response to heave and sway (issue 10; not seed figures) -----------
+    # ---- the levitation's response to heave and sway (not figures of the paper) -----------
     def heave_damping(self) -> Study:
         """The lift's heave damping coefficient c_L (N s/m, omega -> 0, `heave_dynamics`) of
         the magnet unit over the track plate against speed, at the design gap and two others."""
