@@ -91,6 +91,11 @@ def test_a_missing_scenario_file_is_a_configuration_error_naming_it(tmp_path: Pa
 
 USAGE = [
     ["run", "--rate", "-1"],
+    ["run", "--rate", "inf"],
+    ["run", "--rate", "2e6"],
+    ["run", "--scene", "--exaggeration", "nan"],
+    ["run", "--scene", "--exaggeration", "-1"],
+    ["modes", "--max-frequency", "-1"],
     ["run", "--thin-state", "0"],
     ["run", "--fit-excitation", "--compare-undamped"],
     ["run", "--no-such-option"],

@@ -4,6 +4,8 @@ that argparse reports with the command's usage (exit status 2), before anything 
 from __future__ import annotations
 
 import argparse
+import math
+from collections.abc import Callable
 
 
 def non_negative(text: str) -> float:
@@ -28,3 +30,18 @@ def every_nth(text: str) -> int:
     if value < 1:
         raise argparse.ArgumentTypeError(f"{text}: must be >= 1 (1: every one)")
     return value
+
+
+def within(lo: float, hi: float, *, above: bool = False) -> Callable[[str], float]:
+    """A finite float in [lo, hi] (in (lo, hi] with `above`): an option whose value a node
+    takes as a parameter with that range, checked here so that nothing starts with it."""
+
+    def check(text: str) -> float:
+        value = float(text)
+        low_ok = value > lo if above else value >= lo
+        if not (math.isfinite(value) and low_ok and value <= hi):
+            raise argparse.ArgumentTypeError(f"{text}: must be {'>' if above else '>='} {lo:g} and <= {hi:g}")
+        return value
+
+    check.__name__ = "number"  # argparse names the type in its message
+    return check

@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
+from pmeds_ros.commands.argument_types import within
 from pmeds_ros.commands.scenario_args import add_scenario_arguments, scenario_from_args
 from pmeds_ros.physics.electromagnetics.force_tables import load_tables
 from pmeds_ros.physics.simulation.block_step import build_vehicle
@@ -25,7 +26,10 @@ DESCRIPTION = (
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_scenario_arguments(parser)
     parser.add_argument(
-        "--max-frequency", type=float, default=40.0, help="list modes up to this frequency, Hz (default: %(default)s)"
+        "--max-frequency",
+        type=within(0.0, 1e6, above=True),
+        default=40.0,
+        help="list modes up to this frequency, Hz (default: %(default)s)",
     )
     parser.add_argument("--all", action="store_true", help="list repeated modes one by one (default: group them)")
     parser.add_argument("--json", type=Path, default=None, help="also write every mode (shapes too) to this JSON file")

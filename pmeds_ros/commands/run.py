@@ -6,7 +6,7 @@ import argparse
 from pathlib import Path
 
 from pmeds_ros.analysis.summary import summary
-from pmeds_ros.commands.argument_types import every_nth, non_negative
+from pmeds_ros.commands.argument_types import every_nth, within
 from pmeds_ros.commands.scenario_args import add_scenario_arguments, scenario_from_args
 from pmeds_ros.errors import UsageError
 from pmeds_ros.interface.exit_codes import ExitCode
@@ -27,7 +27,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_scenario_arguments(parser)
     parser.add_argument(
         "--rate",
-        type=non_negative,
+        type=within(0.0, 1e6),  # the dynamics' `rate` parameter's range
         default=0.0,
         help="pace the run at RATE x real time (1: watch it live); default: as fast as possible",
     )
@@ -77,7 +77,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--exaggeration",
-        type=float,
+        type=within(0.0, 1e4),  # the scene's `exaggeration` parameter's range
         default=20.0,
         help="with --scene: factor on the displacements and rotations from trim as shown (default: %(default)s; "
         f"live: ros2 param set {NAMESPACE}/scene exaggeration F)",

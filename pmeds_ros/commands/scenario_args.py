@@ -47,7 +47,12 @@ def add_scenario_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="KEY=VALUE",
         help="change any scenario value, e.g. run.speed=100 vehicle.damped=false run.duration=5",
     )
-    parser.add_argument("--speed", type=float, default=None, help="forward speed, m/s (same as run.speed=SPEED)")
+    parser.add_argument(
+        "--speed",
+        type=float,
+        default=None,
+        help="forward speed, m/s (run.speed=SPEED, applied after the KEY=VALUE overrides)",
+    )
 
 
 def is_override(text: str) -> bool:
