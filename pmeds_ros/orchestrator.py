@@ -35,7 +35,6 @@ from pmeds_ros.interface.topics import VEHICLE_STATE
 from pmeds_ros.nodes.supervision import PARENT_ENV
 from pmeds_ros.physics.electromagnetics.force_tables import load_tables
 from pmeds_ros.physics.scenario import Scenario
-from pmeds_ros.physics.simulation.block_step import build_vehicle
 from pmeds_ros.physics.vehicles.vehicle import MeasuringPoint
 from pmeds_ros.preflight import RunPlace, check_run
 
@@ -148,14 +147,10 @@ def run(
     rig's by default; a caller may add rows) and record it; raises RunError on failure."""
     tables = load_tables(scenario.electromagnetics)  # build the cache once here, not in every node
     name = options.name or f"{scenario.run.name}-{datetime.now().strftime('%Y%m%d-%H%M%S')}"
-    check_run(
-        scenario,
-        tables,
-        RunPlace(
-            options.bag_dir, name, options.domain_id, options.stall_timeout, options.ready_timeout, options.thin_state
-        ),
+    place = RunPlace(
+        options.bag_dir, name, options.domain_id, options.stall_timeout, options.ready_timeout, options.thin_state
     )
-    vehicle = build_vehicle(scenario, tables)  # its measuring points name the scene's topics
+    vehicle = check_run(scenario, tables, place)  # its measuring points name the scene's topics
     bag = options.bag_dir / name
     run_dir = run_files(bag)
     for folder in (bag, run_dir):

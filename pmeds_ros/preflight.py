@@ -21,6 +21,7 @@ from pmeds_ros.physics.simulation.block_step import build_vehicle
 from pmeds_ros.physics.track.irregularity import load_profile_csv
 from pmeds_ros.physics.vehicles.linear_model import linearise, modes
 from pmeds_ros.physics.vehicles.trim import TrimError
+from pmeds_ros.physics.vehicles.vehicle import Vehicle
 
 # ROS 2 domain IDs whose ports are valid on Linux for any number of participants (215-232 allow only a few)
 VALID_DOMAINS = (range(0, 102),)
@@ -40,8 +41,8 @@ class RunPlace:
     thin_state: int = 1  # one vehicle_state block in this many is recorded
 
 
-def check_run(scenario: Scenario, tables: ForceTables, place: RunPlace) -> None:
-    """Raise ConfigError (one line) for the first problem found."""
+def check_run(scenario: Scenario, tables: ForceTables, place: RunPlace) -> Vehicle:
+    """The scenario's trimmed vehicle, checked; ConfigError (one line) for the first problem found."""
     check_place(place)
     try:
         vehicle = build_vehicle(scenario, tables)
@@ -68,6 +69,7 @@ def check_run(scenario: Scenario, tables: ForceTables, place: RunPlace) -> None:
             f"more than {DISK_SHARE:.0%} of the {free / 1e9:,.1f} GB free in {place.bag_dir}; shorten the run, "
             "choose another --bag-dir or record fewer vehicle_state blocks (--thin-state N)"
         )
+    return vehicle
 
 
 def bag_bytes(scenario: Scenario, n_dof: int, n_units: int, thin_state: int = 1) -> float:
