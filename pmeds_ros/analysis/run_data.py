@@ -24,7 +24,15 @@ from pmeds_ros.physics.ride.metrics import PointMetrics
 from pmeds_ros.physics.ride.streaming import RideAccumulator
 from pmeds_ros.physics.scenario import Scenario
 from pmeds_ros.physics.simulation.block_step import build_vehicle
-from pmeds_ros.physics.vehicles.vehicle import MeasuringPoint, Part, Vehicle, select_points, shown_units, spread
+from pmeds_ros.physics.vehicles.vehicle import (
+    MeasuringPoint,
+    Part,
+    Vehicle,
+    select_points,
+    shown_bogies,
+    shown_units,
+    spread,
+)
 
 PLOT_SAMPLES = 20_000  # most points of a plotted history; longer runs are thinned to every d-th step
 PSD_SEGMENT = 4096  # samples per Welch segment (Hann window, half overlap: scipy.signal.welch defaults)
@@ -34,12 +42,7 @@ def plotted_points(points: dict[str, MeasuringPoint]) -> list[str]:
     """The measuring points plotted (histories and PSDs): every car-body point, the bogies of
     `spread` and the first shown magnet unit (of the car: its body points, bogies 1, 4, 8
     and b1_fl; of a small rig every point)."""
-    bogies = [p.role.bogie for p in points.values() if p.role.part == Part.BOGIE and p.role.bogie is not None]
-    return (
-        select_points(points, Part.CAR_BODY)
-        + select_points(points, Part.BOGIE, bogies=spread(bogies))
-        + shown_units(points)[:1]
-    )
+    return select_points(points, Part.CAR_BODY) + shown_bogies(points) + shown_units(points)[:1]
 
 
 def plotted_units(points: dict[str, MeasuringPoint]) -> list[int]:

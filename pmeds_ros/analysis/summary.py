@@ -7,7 +7,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 
 from pmeds_ros.physics.ride.metrics import METRIC_FIELDS, PEAK_LIMIT, RMS_LIMIT, grade
-from pmeds_ros.physics.vehicles.vehicle import MeasuringPoint, Part, select_points, shown_units, spread
+from pmeds_ros.physics.vehicles.vehicle import MeasuringPoint, Part, select_points, shown_bogies, shown_units
 
 Metrics = Mapping[str, Mapping[str, float]]  # location -> metric field -> value
 
@@ -15,12 +15,9 @@ Metrics = Mapping[str, Mapping[str, float]]  # location -> metric field -> value
 def summary_points(points: Mapping[str, MeasuringPoint]) -> tuple[list[str], list[str]]:
     """(the points shown one by one in order: car body, bogies, magnet units; the magnet
     units whose worst value is shown in one row, empty for a vehicle of one unit)."""
-    bogies = [p.role.bogie for p in points.values() if p.role.part == Part.BOGIE and p.role.bogie is not None]
     units = select_points(points, Part.MAGNET_UNIT)
     shown = (
-        select_points(points, Part.CAR_BODY)
-        + select_points(points, Part.BOGIE, bogies=spread(bogies))
-        + (shown_units(points) if len(units) > 1 else units)
+        select_points(points, Part.CAR_BODY) + shown_bogies(points) + (shown_units(points) if len(units) > 1 else units)
     )
     return shown, units if len(units) > 1 else []
 

@@ -86,6 +86,13 @@ def spread(numbers: Sequence[int]) -> tuple[int, ...]:
     return tuple(sorted({ordered[0], ordered[(len(ordered) - 1) // 2], ordered[-1]}))
 
 
+def shown_bogies(points: Mapping[str, MeasuringPoint]) -> list[str]:
+    """The bogie points shown one by one: those of `spread` (bogie1, bogie4, bogie8 of the
+    car), or every bogie point without a number (the unit share's one bogie)."""
+    numbers = [p.role.bogie for p in points.values() if p.role.part == Part.BOGIE and p.role.bogie is not None]
+    return select_points(points, Part.BOGIE, bogies=spread(numbers))
+
+
 def shown_units(points: Mapping[str, MeasuringPoint]) -> list[str]:
     """The magnet-unit points shown one by one: the front-left unit of each bogie of
     `spread` (b1_fl, b4_fl, b8_fl of the car), or every unit of a vehicle without bogie numbers."""
