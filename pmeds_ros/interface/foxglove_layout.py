@@ -14,7 +14,7 @@ from pathlib import Path
 import foxglove.layouts as fl
 
 from pmeds_ros import resources
-from pmeds_ros.config import CONFIG_DIR, load_scenario
+from pmeds_ros.config import load_scenario
 from pmeds_ros.interface.scene import body_points
 from pmeds_ros.interface.topics import FRAME, MAGNET_FORCES, MARKERS, NAMESPACE, RIDE_METRICS, accel_topic
 from pmeds_ros.physics.electromagnetics.force_tables import load_tables
@@ -22,19 +22,16 @@ from pmeds_ros.physics.simulation.block_step import build_vehicle
 
 LAYOUT_FILE = resources.FOXGLOVE_LAYOUT
 CAR_FRAME = "car"  # moves with the vehicle along x at the run's speed (`view` sends it)
-BUILT_IN_SCENARIOS = (
-    "vehicle.yaml",
-    "single_unit.yaml",
-    "unit_share.yaml",
-)  # in config/: whose body points are plotted
+# the shipped scenarios (resources.SCENARIOS) whose body points are plotted, the car's first
+PLOTTED_SCENARIOS = ("vehicle", "single_unit", "unit_share")
 
 
 def body_point_names() -> list[str]:
     """The car-body measuring points (by role) of the built-in scenarios' vehicles, each name
     once, in that order: the car's front, centre, rear, then the small rigs' body."""
     names: list[str] = []
-    for file in BUILT_IN_SCENARIOS:
-        scenario, _ = load_scenario(CONFIG_DIR / file)
+    for name in PLOTTED_SCENARIOS:
+        scenario, _ = load_scenario(name)
         vehicle = build_vehicle(scenario, load_tables(scenario.electromagnetics))
         names += [p for p in body_points(vehicle.measuring_points) if p not in names]
     return names
