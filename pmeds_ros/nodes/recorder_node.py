@@ -24,6 +24,7 @@ from __future__ import annotations
 import contextlib
 import sys
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -62,6 +63,17 @@ from pmeds_ros.physics.scenario import Scenario
 OPTIONAL = (CONTROL_COMMAND,)  # without a run plan: recorded when someone publishes it
 
 
+@dataclass(frozen=True)
+class Route:
+    """What a recorded topic's messages go through, resolved once (not per message)."""
+
+    topic: Topic
+    connection: Any  # the bag's connection
+    stamp_offset: int | None  # byte offset of the header stamp; None: no header (run_config)
+    sequence: StepSequence | None  # its continuity check, if it has a sequence
+    row_type: Any  # the message class of a rows topic (its `step` and `rows` are read), else None
+
+
 class RecorderNode(RigNode):
     def __init__(self) -> None:
         super().__init__("recorder")
@@ -85,19 +97,26 @@ class RecorderNode(RigNode):
             self.recorded = tuple(t for t in RECORDED if t.publisher != "scene")
             required = [t for t in self.recorded if t not in OPTIONAL]
         self.named = {t.name: t for t in self.recorded}
-        self.stamp_at = {t: stamp_offset(store, t.type) for t in self.recorded}  # None: run_config
-        subscriptions = {}
-        for topic in self.recorded:
-            subscriptions[topic] = sub = self.subscribe(topic, self.writer_for(topic), raw=True)
-            self.connections[topic] = self.writer.add_connection(
-                sub.topic_name, topic.type, typestore=store, offered_qos_profiles=[offered_qos(topic)]
-            )
         # continuity (topics.Topic.sequence): one message per block, stamped with its first
         # step; one per step; rows that share the boundary step with the next message
         self.blocks = {t: StepSequence(t.path) for t in self.recorded if t.sequence == "block"}
         self.steps = {t: StepSequence(t.path) for t in self.recorded if t.sequence == "step"}
         self.rows = {t: StepSequence(t.path) for t in self.recorded if t.sequence == "rows"}
-        self.row_type = {t: message_class(t.type) for t in self.rows}
+        checked = {**self.blocks, **self.steps, **self.rows}
+        self.routes: dict[str, Route] = {}  # topic name -> what a message of it goes through
+        subscriptions = {}
+        for topic in self.recorded:
+            subscriptions[topic] = sub = self.subscribe(topic, self.writer_for(topic.name), raw=True)
+            self.connections[topic] = self.writer.add_connection(
+                sub.topic_name, topic.type, typestore=store, offered_qos_profiles=[offered_qos(topic)]
+            )
+            self.routes[topic.name] = Route(
+                topic,
+                self.connections[topic],
+                stamp_offset(store, topic.type),  # None: run_config
+                checked.get(topic),
+                message_class(topic.type) if topic in self.rows else None,
+            )
         self.progress = ProgressReporter(self, self.coupling, self.n_steps, self.h_ns)
         self.final_metrics = self.done_status = False
         self.problem: str | None = None
@@ -106,33 +125,33 @@ class RecorderNode(RigNode):
         self.count = 0
         self.ready_when_connected([], [subscriptions[t] for t in required])
 
-    def writer_for(self, topic: Topic) -> Callable[[bytes], None]:
+    def writer_for(self, name: str) -> Callable[[bytes], None]:
         def write(data: bytes) -> None:
-            self.on_message(topic, data)
+            self.on_message(self.routes[name], data)
 
         return write
 
-    def on_message(self, topic: Topic, data: bytes) -> None:
+    def on_message(self, route: Route, data: bytes) -> None:
         if self.problem is not None:
             return
-        offset = self.stamp_at[topic]
-        stamp = 0 if offset is None else stamp_ns(data, offset)
+        topic, sequence = route.topic, route.sequence
+        stamp = 0 if route.stamp_offset is None else stamp_ns(data, route.stamp_offset)
         if topic.name != VEHICLE_STATE.name or (stamp // self.h_ns // self.coupling) % self.state_every == 0:
-            self.writer.write(self.connections[topic], stamp, data)
+            self.writer.write(route.connection, stamp, data)
             self.count += 1
         try:
             if topic.name == RUN_CONFIG.name:
                 self.configs += 1
                 if self.configs > 1:
                     self.refuse("a second run_config arrived")
-            elif topic in self.blocks:
-                self.blocks[topic].add(round(stamp / self.h_ns), self.coupling)
+            elif sequence is not None and topic.sequence == "block":
+                sequence.add(round(stamp / self.h_ns), self.coupling)
                 self.progress.processed(self.recorded_up_to())
-            elif topic in self.steps:
-                self.steps[topic].add(round(stamp / self.h_ns), 1)
-            elif topic in self.rows:
-                message = deserialize_message(data, self.row_type[topic])
-                self.rows[topic].add(int(message.step), int(message.rows) - 1)
+            elif sequence is not None and topic.sequence == "step":
+                sequence.add(round(stamp / self.h_ns), 1)
+            elif sequence is not None and route.row_type is not None:
+                message = deserialize_message(data, route.row_type)
+                sequence.add(int(message.step), int(message.rows) - 1)
             elif topic.name == RIDE_METRICS.name:
                 self.final_metrics |= bool(deserialize_message(data, RideMetrics).final)
             elif topic.name == RUN_STATUS.name:
