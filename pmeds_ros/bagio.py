@@ -1,9 +1,14 @@
 """Bag I/O with rosbags: the type store with pmeds_msgs registered from msg_defs, the list
-of recorded topics, and reading a run's messages back."""
+of recorded topics, reading a run's messages back, and checking a bag's MCAP files whole
+(`check_bag`: their structure and CRCs) before anything reads them. Whatever a damaged or
+foreign bag makes rosbags raise becomes one `BagError` line (`reading`)."""
 
 from __future__ import annotations
 
+import contextlib
+import mmap
 import struct
+import zlib
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -17,6 +22,7 @@ from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 from rosbags.typesys.store import Typestore
 
 from pmeds_ros import resources
+from pmeds_ros.errors import CommandFailedError
 from pmeds_ros.interface.topics import RIDE_METRICS, RUN_STATUS, VEHICLE_STATE, Topic
 from pmeds_ros.physics.arrays import FloatArray, IntArray
 from pmeds_ros.physics.ride.metrics import METRIC_FIELDS
@@ -97,13 +103,156 @@ def stamp_ns(data: bytes | memoryview, offset: int = 4) -> int:
     return int(sec) * 1_000_000_000 + int(nsec)
 
 
+class BagError(CommandFailedError):
+    """A bag that cannot be read: not a bag, damaged (a CRC that does not match, a record
+    that runs past its file) or not readable by rosbags; the message names the bag."""
+
+
+# what rosbags raises on a damaged or foreign bag (its parser indexes, unpacks and asserts
+# on the file's bytes; a message of a type the type store lacks is a KeyError)
+READ_ERRORS = (
+    ReaderError,
+    OSError,
+    ValueError,
+    KeyError,
+    TypeError,
+    IndexError,
+    OverflowError,
+    AssertionError,
+    struct.error,
+    yaml.YAMLError,
+)
+
+
+@contextlib.contextmanager
+def reading(bag: Path) -> Iterator[None]:
+    """Read `bag` in the block: what rosbags raises on a damaged or foreign bag becomes
+    one BagError line that names the bag."""
+    try:
+        yield
+    except BagError:
+        raise
+    except READ_ERRORS as exc:
+        raise BagError(f"{bag}: unreadable: {exc or type(exc).__name__}".replace("\n", " ")) from None
+
+
 def read_messages(bag: Path, topics: list[str] | None = None) -> Iterator[tuple[str, int, Any]]:
-    """(topic, log time ns, message) for every message of `topics` (all by default)."""
+    """(topic, log time ns, message) for every message of `topics` (all by default); none
+    for topics the bag does not have. BagError for a bag that cannot be read."""
     store = typestore()
-    with Reader(bag) as reader:
+    with reading(bag), Reader(bag) as reader:
         conns = [c for c in reader.connections if topics is None or c.topic in topics]
+        if not conns:
+            return  # rosbags would read every connection for an empty list
         for conn, t, raw in reader.messages(connections=conns):
             yield conn.topic, t, store.deserialize_cdr(raw, conn.msgtype)
+
+
+MCAP_MAGIC = b"\x89MCAP0\r\n"
+_FOOTER = struct.Struct("<BQQQI")  # opcode, length 20, summary start, summary offset start, summary CRC
+_SMALLEST = 2 * len(MCAP_MAGIC) + 9 + _FOOTER.size  # magic, a header record, the footer, magic
+
+
+def check_bag(bag: Path) -> None:
+    """BagError (one line) unless `bag` is a rosbag2 bag whose MCAP files are whole: each
+    starts and ends with MCAP's magic, every record lies inside its file, and the CRCs
+    its writer wrote match (of each chunk, of the data section, of the summary; a CRC
+    written as 0 means "not available" and is not checked). One pass over the files."""
+    metadata = bag / "metadata.yaml"
+    if not metadata.is_file():
+        raise BagError(f"{bag}: not a rosbag2 bag (no metadata.yaml)")
+    with reading(bag):
+        info = yaml.safe_load(metadata.read_text())["rosbag2_bagfile_information"]
+        if info.get("storage_identifier") != "mcap":
+            return  # sqlite3: no CRCs to check
+        for name in info["relative_file_paths"]:
+            problem = mcap_problem(bag / str(name))
+            if problem is not None:
+                raise BagError(f"{bag / str(name)}: damaged: {problem}")
+
+
+def mcap_problem(path: Path) -> str | None:
+    """What is wrong with the MCAP file at `path` in a few words, or None (see `check_bag`)."""
+    size = path.stat().st_size
+    if size < _SMALLEST:
+        return f"{size} bytes, too short for an MCAP file"
+    with path.open("rb") as file, mmap.mmap(file.fileno(), 0, access=mmap.ACCESS_READ) as mapped:
+        data = memoryview(mapped)
+        try:
+            return _mcap_problem(data)
+        finally:
+            data.release()
+
+
+def _mcap_problem(data: memoryview) -> str | None:
+    if data[: len(MCAP_MAGIC)] != MCAP_MAGIC or data[-len(MCAP_MAGIC) :] != MCAP_MAGIC:
+        return "no MCAP magic at its start or end (not an MCAP file, or cut short)"
+    footer = len(data) - len(MCAP_MAGIC) - _FOOTER.size
+    opcode, length, summary_start, _, summary_crc = _FOOTER.unpack_from(data, footer)
+    if opcode != 0x02 or length != 20:
+        return "no footer record before its closing magic"
+    data_end = _records_problem(data, len(MCAP_MAGIC), footer, top=True)
+    if isinstance(data_end, str):
+        return data_end
+    if data_end is None:
+        return "no Data End record"
+    (data_crc,) = struct.unpack_from("<I", data, data_end + 9)
+    if data_crc and zlib.crc32(data[:data_end]) != data_crc:
+        return "the CRC of its data section does not match (changed or damaged after it was written)"
+    if summary_start:
+        if not data_end < summary_start <= footer:
+            return f"its footer puts the summary at byte {summary_start}, outside the file's summary"
+        if summary_crc and zlib.crc32(data[summary_start : footer + 25]) != summary_crc:
+            return "the CRC of its summary does not match (changed or damaged after it was written)"
+    return None
+
+
+def _records_problem(data: memoryview, pos: int, end: int, top: bool) -> str | int | None:
+    """Walk the records in data[pos:end]: a problem in words, or (at the top level) the
+    offset of the Data End record (None if there is none). Chunks are walked too."""
+    data_end: int | None = None
+    while pos < end:
+        if pos + 9 > end:
+            return f"a record at byte {pos} runs past its end"
+        opcode, length = struct.unpack_from("<BQ", data, pos)
+        body = pos + 9
+        if length > end - body:
+            return f"the record at byte {pos} (opcode {opcode:#04x}) claims {length} bytes, past its end"
+        if top and opcode == 0x0F and data_end is None:
+            if length < 4:
+                return f"the Data End record at byte {pos} is {length} bytes long"
+            data_end = pos
+        elif top and opcode == 0x06 and data_end is None:
+            problem = _chunk_problem(data[body : body + length], pos)
+            if problem is not None:
+                return problem
+        elif not top and opcode == 0x05 and length < 22:
+            return f"a message record of {length} bytes"
+        pos = body + length
+    return data_end
+
+
+def _chunk_problem(chunk: memoryview, at: int) -> str | None:
+    """What is wrong with the chunk record body `chunk` (of the record at byte `at`)."""
+    if len(chunk) < 40:
+        return f"the chunk at byte {at} is {len(chunk)} bytes long"
+    size, crc, name_length = struct.unpack_from("<QII", chunk, 16)
+    offset = 32 + name_length
+    if offset + 8 > len(chunk):
+        return f"the chunk at byte {at} is cut short"
+    compression = bytes(chunk[32:offset])
+    (stored,) = struct.unpack_from("<Q", chunk, offset)
+    records = chunk[offset + 8 : offset + 8 + stored]
+    if len(records) != stored:
+        return f"the chunk at byte {at} claims {stored} bytes of records, past its end"
+    if compression:
+        return None  # compressed: rosbags checks its CRC when it reads it
+    if stored != size:
+        return f"the chunk at byte {at} holds {stored} bytes of records, not its {size}"
+    if crc and zlib.crc32(records) != crc:
+        return f"the CRC of the chunk at byte {at} does not match (changed or damaged after it was written)"
+    inner = _records_problem(records, 0, len(records), top=False)
+    return f"in the chunk at byte {at}: {inner}" if isinstance(inner, str) else None
 
 
 @dataclass(frozen=True)
@@ -153,14 +302,17 @@ def bag_thinning(bag: Path) -> str | None:
     return None if value is None else str(value)
 
 
-def bag_problem(bag: Path) -> str | None:
-    """None for a complete bag: closed, marked complete by the recorder (every step of
-    every per-block topic, checked for continuity as it was recorded), with the DONE status
-    and the final ride metrics. Otherwise what is wrong with it, in one line."""
+def bag_problem(bag: Path, check: bool = True) -> str | None:
+    """None for a complete bag: closed, whole (`check_bag`; not checked again with `check`
+    False), marked complete by the recorder (every step of every per-block topic, checked
+    for continuity as it was recorded), with the DONE status and the final ride metrics.
+    Otherwise what is wrong with it, in one line."""
     metadata = bag / "metadata.yaml"
     if not metadata.is_file():
         return f"{bag}: no metadata.yaml (not a bag, or its recorder did not close it)"
     try:
+        if check:
+            check_bag(bag)
         info = yaml.safe_load(metadata.read_text())["rosbag2_bagfile_information"]
         custom = info.get("custom_data") or {}
         if custom.get(COMPLETE_KEY) != "true":
@@ -168,7 +320,9 @@ def bag_problem(bag: Path) -> str | None:
         done = any(m.state == 2 for _, _, m in read_messages(bag, [RUN_STATUS.path]))  # RunStatus.DONE
         if not done or not final_metrics(bag):
             return f"{bag}: no DONE status or no final ride metrics"
-    except (OSError, ValueError, KeyError, TypeError, yaml.YAMLError, ReaderError) as exc:
+    except BagError as exc:
+        return str(exc)
+    except READ_ERRORS as exc:
         return f"{bag}: unreadable: {exc}".replace("\n", " ")
     return None
 

@@ -16,6 +16,7 @@ import sys
 import tempfile
 import threading
 import time
+from collections import deque
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from datetime import datetime
@@ -97,6 +98,8 @@ class NodeProcess:
     waiting: status.Waiting | None = None  # what the dynamics reported waiting for last
     peak_rss: int | None = None  # bytes, from the node's last status line (status.PeakRss)
     reader: threading.Thread | None = None  # reads the node's stdout to its end
+    # the node's last lines that its log could not take (a full disk): `_tail` shows them
+    unlogged: deque[str] = field(default_factory=lambda: deque(maxlen=12))
 
 
 @dataclass
@@ -250,24 +253,29 @@ def _named(nodes: list[NodeProcess], name: str) -> NodeProcess:
 def _read_stdout(node: NodeProcess, stream: IO[str] | None) -> None:
     if stream is None:
         return
-    with node.log.open("a") as log:
-        for line in stream:
-            report = status.parse(line)
-            if isinstance(report, status.Ready):
-                node.ready.set()
-            elif isinstance(report, status.Progress):
-                node.progress = report
-                node.progress_count += 1
-            elif isinstance(report, status.Waiting):
+    for line in stream:
+        report = status.parse(line)
+        if isinstance(report, status.Ready):
+            node.ready.set()
+        elif isinstance(report, status.Progress):
+            node.progress = report
+            node.progress_count += 1
+        else:
+            if isinstance(report, status.Waiting):
                 node.waiting = report
-                log.write(line)
             elif isinstance(report, status.PeakRss):
                 node.peak_rss = report.rss
-                log.write(line)
-                log.flush()
-            else:
-                log.write(line)
-                log.flush()
+            _log(node, line)
+
+
+def _log(node: NodeProcess, line: str) -> None:
+    """Append a line of the node's output to its log; a line the log cannot take (its disk
+    is full) is kept in `node.unlogged` instead, for the run's error message."""
+    try:
+        with node.log.open("a") as log:
+            log.write(line)
+    except OSError:
+        node.unlogged.append(line.rstrip("\n"))
 
 
 def _drain(nodes: list[NodeProcess], timeout: float) -> None:
@@ -283,7 +291,8 @@ def _tail(node: NodeProcess, lines: int = 12) -> str:
     try:
         text = node.log.read_text().strip().splitlines()
     except OSError:
-        return ""
+        text = []
+    text += node.unlogged
     return "\n".join(f"    {line}" for line in text[-lines:])
 
 

@@ -9,11 +9,13 @@ does not grow with the run: the metrics, the track and the analysis stream.)
 
 from __future__ import annotations
 
+import math
 import os
 import shutil
 from dataclasses import dataclass
 from pathlib import Path
 
+from pmeds_ros.bag_writer import RESERVE_BYTES
 from pmeds_ros.config import ConfigError
 from pmeds_ros.physics.electromagnetics.force_tables import ForceTables
 from pmeds_ros.physics.scenario import Scenario
@@ -26,7 +28,11 @@ from pmeds_ros.physics.vehicles.vehicle import Vehicle
 # ROS 2 domain IDs whose ports are valid on Linux for any number of participants (215-232 allow only a few)
 VALID_DOMAINS = (range(0, 102),)
 STEPS_PER_PERIOD = 10  # the fastest mode's period must span at least this many time steps
-DISK_SHARE = 0.9  # a run's bag may plan to use at most this share of the free disk
+DISK_SHARE = (
+    0.9  # a run's bag (and the recorder's reserve for a full disk) may plan to use at most this share of the free disk
+)
+MESSAGE_OVERHEAD = 47  # bytes per message in an MCAP file besides its data: record header (31), index entry (16)
+FIXED_BAG_BYTES = 32_000  # schemas, run_config (the scenario), the MCAP summary, metadata.yaml
 
 
 @dataclass(frozen=True)
@@ -61,7 +67,7 @@ def check_run(scenario: Scenario, tables: ForceTables, place: RunPlace) -> Vehic
             f"mode ({fastest.frequency:.1f} Hz, {', '.join(fastest.dominant)}); use at most "
             f"{1.0 / (STEPS_PER_PERIOD * fastest.frequency):.2g} s"
         )
-    planned = bag_bytes(scenario, vehicle.n_dof, vehicle.n_units, place.thin_state)
+    planned = bag_bytes(scenario, vehicle.n_dof, vehicle.n_units, place.thin_state) + RESERVE_BYTES
     free = shutil.disk_usage(place.bag_dir).free
     if planned > DISK_SHARE * free:
         raise ConfigError(
@@ -73,14 +79,25 @@ def check_run(scenario: Scenario, tables: ForceTables, place: RunPlace) -> Vehic
 
 
 def bag_bytes(scenario: Scenario, n_dof: int, n_units: int, thin_state: int = 1) -> float:
-    """The bag's size (bytes) estimated from its float64 payloads: per step the state (3
-    values per DOF and a gap per unit, thinned) and the track (4 per unit); per block the
-    kinematics (5 per unit) and the forces (12 per unit). Measured on the car at 110 m/s:
-    4.83 MB per simulated second, this gives 4.80."""
+    """The bag's size (bytes) estimated message by message: each message's float64
+    payload, its fixed part (CDR and std_msgs/Header, the step, the array lengths; measured
+    on recorded bags) and MESSAGE_OVERHEAD in the MCAP file. Per block: /clock, the unit
+    kinematics (5 values per unit), the magnet forces (11 per unit and the speed), the
+    vehicle state (3 per DOF and a gap per unit for each of the block's steps; one block
+    in `thin_state`); every 0.1 s of simulated time a track excitation message (4 values
+    per unit for each of its steps and the one it shares with the next) and a run status;
+    every report period the ride metrics; and FIXED_BAG_BYTES (schemas, run_config,
+    summary, metadata.yaml). Within 3 % of the bags recorded by `pmeds-ros run` for the
+    single unit (20 s: 3.05 MB) and the car (4 s: 19.4 MB)."""
     run = scenario.run
-    rows, blocks = run.n_steps + 1, run.n_steps // run.coupling_steps + 1
-    per_step = (3 * n_dof + n_units) / thin_state + 4 * n_units
-    return 8.0 * (rows * per_step + blocks * 17 * n_units)
+    blocks = run.n_steps // run.coupling_steps + 1
+    tenths = math.ceil(run.duration / 0.1) + 2  # track_excitation and run_status messages
+    per_block = (8 * 5 * n_units + 76) + (8 * (11 * n_units + 1) + 124) + 12 + 3 * MESSAGE_OVERHEAD
+    state = math.ceil(blocks / thin_state) * (8 * run.coupling_steps * (3 * n_dof + n_units) + 68 + MESSAGE_OVERHEAD)
+    track = 8 * 4 * n_units * (run.n_steps + tenths) + tenths * (100 + 64 + 2 * MESSAGE_OVERHEAD)
+    reports = math.ceil(run.duration / 5.0) + 1
+    metrics = reports * (200 + 100 * n_units + MESSAGE_OVERHEAD)
+    return float(blocks * per_block + state + track + metrics + FIXED_BAG_BYTES)
 
 
 def check_place(place: RunPlace) -> None:

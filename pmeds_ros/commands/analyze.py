@@ -8,13 +8,10 @@ import argparse
 from dataclasses import asdict
 from pathlib import Path
 
-import yaml
-from rosbags.rosbag2 import ReaderError
-
 from pmeds_ros.analysis.plots import plot_gaps_forces, plot_histories, plot_psds
 from pmeds_ros.analysis.run_data import compare, load_run, offline_metrics
 from pmeds_ros.analysis.tables import Row, write_tables
-from pmeds_ros.bagio import bag_problem
+from pmeds_ros.bagio import READ_ERRORS, BagError, bag_problem, check_bag
 from pmeds_ros.interface.exit_codes import ExitCode
 from pmeds_ros.physics.ride.metrics import PointMetrics, grade
 
@@ -56,14 +53,19 @@ def execute(args: argparse.Namespace) -> int:
     all_rows: list[Row] = []
     code = 0
     for bag in args.bags:
-        problem = bag_problem(bag)
         try:
+            check_bag(bag)  # a damaged bag is refused before anything of it is read
+            problem = bag_problem(bag, check=False)
             run = load_run(bag)
             if run.thinned is not None and problem is None:
                 offline = live_metrics(run.live_metrics)
             else:
                 offline = offline_metrics(run, partial=problem is not None)
-        except (ReaderError, OSError, ValueError, KeyError, TypeError, yaml.YAMLError) as exc:
+        except BagError as exc:
+            print(f"pmeds-ros analyze: {exc}")
+            code = ExitCode.FAILED
+            continue
+        except READ_ERRORS as exc:
             print(f"pmeds-ros analyze: {bag}: cannot be analysed: {exc}".replace("\n", " "))
             code = ExitCode.FAILED
             continue

@@ -13,8 +13,9 @@ import argparse
 import time
 from pathlib import Path
 
-from rosbags.rosbag2 import Reader, ReaderError
+from rosbags.rosbag2 import Reader
 
+from pmeds_ros.bagio import READ_ERRORS, check_bag
 from pmeds_ros.commands.argument_types import non_negative
 from pmeds_ros.errors import CommandFailedError, UsageError
 from pmeds_ros.interface.exit_codes import ExitCode
@@ -57,8 +58,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def execute(args: argparse.Namespace) -> int:
-    if not (args.bag / "metadata.yaml").is_file():
-        raise CommandFailedError(f"{args.bag}: not a rosbag2 bag (no metadata.yaml)")
+    check_bag(args.bag)  # BagError: not a bag, or damaged; nothing of it is published
     from rclpy.duration import Duration
 
     from pmeds_ros.nodes.client import graph_client
@@ -73,6 +73,8 @@ def execute(args: argparse.Namespace) -> int:
                 missing = set(args.topics or []) - {c.topic for c in conns}
                 if missing:
                     raise UsageError(f"{args.bag} has no topic {', '.join(sorted(missing))}")
+                if not conns:  # (rosbags reads every connection when given none)
+                    raise CommandFailedError(f"{args.bag}: no messages to play")
                 # the table's QoS (data topics' for the others), the recorded type
                 pubs = {c.topic: client.advertise(c.topic, type_name=c.msgtype) for c in conns}
                 deadline = time.monotonic() + args.timeout
@@ -93,7 +95,7 @@ def execute(args: argparse.Namespace) -> int:
                     count += 1
                 for p in pubs.values():
                     p.wait_for_all_acked(Duration(seconds=10.0))
-        except (ReaderError, OSError, ValueError, KeyError) as exc:  # a truncated bag, a missing MCAP file
+        except READ_ERRORS as exc:  # a bag rosbags cannot read to its end
             print(f"pmeds-ros play: {args.bag}: cannot be read after {count} messages: {exc}".replace("\n", " "))
             return ExitCode.FAILED
     if client.interrupted:

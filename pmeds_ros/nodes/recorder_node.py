@@ -31,14 +31,13 @@ from typing import Any
 import yaml
 from pmeds_msgs.msg import RideMetrics, RunStatus
 from rclpy.serialization import deserialize_message
-from rosbags.rosbag2 import StoragePlugin, Writer
 
+from pmeds_ros.bag_writer import BagDiskFullError, BagWriter
 from pmeds_ros.bagio import (
     COMPLETE_KEY,
     PROBLEM_KEY,
     THINNED_KEY,
     offered_qos,
-    set_ros_distro,
     stamp_ns,
     stamp_offset,
     typestore,
@@ -87,7 +86,7 @@ class RecorderNode(RigNode):
             self.parameter("state_every", 1, "record the first vehicle_state block of every N", lo=1, hi=1_000_000)
         )
         store = typestore()
-        self.writer = Writer(bag, version=9, storage_plugin=StoragePlugin.MCAP)
+        self.writer = BagWriter(bag)
         self.writer.open()
         self.connections: dict[Topic, Any] = {}
         if self.plan is not None:  # the run's recorded topics; those of its nodes must connect
@@ -121,6 +120,7 @@ class RecorderNode(RigNode):
         self.final_metrics = self.done_status = False
         self.problem: str | None = None
         self.lost = False  # the problem is lost data (not an interrupt)
+        self.disk_full = False  # the problem is the bag's disk, full
         self.configs = 0  # run_config messages: one per run
         self.count = 0
         self.ready_when_connected([], [subscriptions[t] for t in required])
@@ -137,7 +137,12 @@ class RecorderNode(RigNode):
         topic, sequence = route.topic, route.sequence
         stamp = 0 if route.stamp_offset is None else stamp_ns(data, route.stamp_offset)
         if topic.name != VEHICLE_STATE.name or (stamp // self.h_ns // self.coupling) % self.state_every == 0:
-            self.writer.write(route.connection, stamp, data)
+            try:
+                self.writer.write(route.connection, stamp, data)
+            except BagDiskFullError as exc:  # what was written stays; close() writes the rest
+                self.problem, self.disk_full = str(exc), True
+                self.get_logger().fatal(f"{exc}: recording stops, the bag is closed and marked incomplete")
+                return
             self.count += 1
         try:
             if topic.name == RUN_CONFIG.name:
@@ -212,11 +217,15 @@ class RecorderNode(RigNode):
             )
         if self.problem:
             self.writer.set_custom_data(PROBLEM_KEY, self.problem)
-        self.writer.close()  # on an interrupt too: the bag stays readable
-        set_ros_distro(self.writer.path)
         state = f"incomplete: {self.problem}" if self.problem else "complete"
+        try:
+            self.writer.close()  # on an interrupt too: the bag stays readable
+        except (OSError, BagDiskFullError) as exc:  # not even the footer or metadata.yaml fit
+            self.disk_full, state = True, f"not closed: {exc} ({state})"
         with contextlib.suppress(BrokenPipeError):  # the orchestrator may be gone
             print(f"recorder: wrote {self.count} messages, bag {state}", flush=True)
+        if self.disk_full:
+            return int(ExitCode.FAILED)
         if self.lost:
             return int(ExitCode.DATA_LOSS)
         return int(ExitCode.INTERRUPTED if self.problem else ExitCode.OK)
