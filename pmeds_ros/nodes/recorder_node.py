@@ -1,5 +1,7 @@
 """Bag recorder node: writes every recorded topic of the run to a rosbag2 bag (MCAP
-storage, metadata version 9) with rosbags, as serialised bytes straight from DDS. The
+storage, metadata version 9) with rosbags' Writer on the rig's MCAP storage (`bag_writer`:
+CRCs, rosbag2 Jazzy's channel metadata, a reserve for a full disk), as serialised bytes
+straight from DDS. The
 run's topics are the run plan's (`interface.plan`, parameter `run_plan`); without a plan,
 the recorded topics of the rig's own nodes (interface.topics). Each topic's metadata holds
 the QoS its publisher offers (`bagio.offered_qos`, so that `ros2 bag play` keeps the
@@ -14,9 +16,10 @@ control) and stops by itself once it has the last step of each, the final metric
 the DONE status. The bag's metadata says whether it is complete
 (custom_data `pmeds_ros.complete`, with `pmeds_ros.problem` when not): a gap, a missing
 step or an interrupt leaves it marked incomplete. On SIGINT or SIGTERM the recorder closes
-the bag, which stays readable. With `state_every` N > 1 only the first vehicle_state block
-of every N is written (every block is still checked for continuity), and custom_data
-`pmeds_ros.thinned` says so.
+the bag, which stays readable; so it does when its disk is full (it stops recording, the
+bag is marked incomplete with `the disk of the bag is full: ...`, exit status 1). With
+`state_every` N > 1 only the first vehicle_state block of every N is written (every block
+is still checked for continuity), and custom_data `pmeds_ros.thinned` says so.
 """
 
 from __future__ import annotations
