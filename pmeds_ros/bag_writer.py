@@ -86,6 +86,7 @@ def make_reserve(path: Path, size: int) -> None:
             os.posix_fallocate(fd, 0, size)
         except OSError as exc:
             if exc.errno in FULL:
+                path.unlink()
                 raise BagDiskFullError(
                     f"the disk of the bag is full: {path.parent}: no room for {size} bytes"
                 ) from None

@@ -297,6 +297,8 @@ def _tail(node: NodeProcess, lines: int = 12) -> str:
 
 
 def _failed(node: NodeProcess) -> str:
+    if node.reader is not None:  # its last lines, which may say why (they reach the log or `unlogged`)
+        node.reader.join(2.0)
     return watch.failure(node.name, node.process.returncode, _tail(node), node.log)
 
 

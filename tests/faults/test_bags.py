@@ -457,3 +457,20 @@ def test_eight_changed_bytes_in_a_complete_run_bag_are_refused(car_bag: Path, tm
     path = mcap_file(bag)
     flip(path, path.stat().st_size // 2)
     assert all("does not match" in line for line in refused(bag))
+
+
+def test_the_orchestrator_keeps_the_lines_a_full_disk_keeps_out_of_a_log(tmp_path: Path) -> None:
+    """A node's output whose log cannot take it (here a folder: opening it fails with an
+    OSError, as a write to a full disk does): the orchestrator's reader goes on (before,
+    its thread died with an OSError traceback) and the lines appear in the node's log
+    tail, which a failure message shows."""
+    from pmeds_ros.interface import status
+    from pmeds_ros.orchestrator import NodeProcess, _read_stdout, _tail
+
+    process = subprocess.Popen(["true"], text=True)
+    process.wait()
+    node = NodeProcess("recorder", process, tmp_path)
+    lines = ["recorder: wrote 12 messages, bag incomplete: the disk of the bag is full: ...\n"]
+    _read_stdout(node, io.StringIO("".join([*lines, status.line(status.PeakRss(1000)) + "\n"])))
+    assert node.peak_rss == 1000
+    assert "the disk of the bag is full" in _tail(node)
