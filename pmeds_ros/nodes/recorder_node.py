@@ -1,5 +1,7 @@
 """Bag recorder node: writes every recorded topic of the run to a rosbag2 bag (MCAP
-storage, metadata version 9) with rosbags, as serialised bytes straight from DDS. The
+storage, metadata version 9) with rosbags' Writer on the rig's MCAP storage (`bag_writer`:
+CRCs, rosbag2 Jazzy's channel metadata, a reserve for a full disk), as serialised bytes
+straight from DDS. The
 run's topics are the run plan's (`interface.plan`, parameter `run_plan`); without a plan,
 the recorded topics of the rig's own nodes (interface.topics). Each topic's metadata holds
 the QoS its publisher offers (`bagio.offered_qos`, so that `ros2 bag play` keeps the
@@ -14,9 +16,10 @@ control) and stops by itself once it has the last step of each, the final metric
 the DONE status. The bag's metadata says whether it is complete
 (custom_data `pmeds_ros.complete`, with `pmeds_ros.problem` when not): a gap, a missing
 step or an interrupt leaves it marked incomplete. On SIGINT or SIGTERM the recorder closes
-the bag, which stays readable. With `state_every` N > 1 only the first vehicle_state block
-of every N is written (every block is still checked for continuity), and custom_data
-`pmeds_ros.thinned` says so.
+the bag, which stays readable; so it does when its disk is full (it stops recording, the
+bag is marked incomplete with `the disk of the bag is full: ...`, exit status 1). With
+`state_every` N > 1 only the first vehicle_state block of every N is written (every block
+is still checked for continuity), and custom_data `pmeds_ros.thinned` says so.
 """
 
 from __future__ import annotations
@@ -31,14 +34,13 @@ from typing import Any
 import yaml
 from pmeds_msgs.msg import RideMetrics, RunStatus
 from rclpy.serialization import deserialize_message
-from rosbags.rosbag2 import StoragePlugin, Writer
 
+from pmeds_ros.bag_writer import BagDiskFullError, BagWriter
 from pmeds_ros.bagio import (
     COMPLETE_KEY,
     PROBLEM_KEY,
     THINNED_KEY,
     offered_qos,
-    set_ros_distro,
     stamp_ns,
     stamp_offset,
     typestore,
@@ -87,7 +89,7 @@ class RecorderNode(RigNode):
             self.parameter("state_every", 1, "record the first vehicle_state block of every N", lo=1, hi=1_000_000)
         )
         store = typestore()
-        self.writer = Writer(bag, version=9, storage_plugin=StoragePlugin.MCAP)
+        self.writer = BagWriter(bag)
         self.writer.open()
         self.connections: dict[Topic, Any] = {}
         if self.plan is not None:  # the run's recorded topics; those of its nodes must connect
@@ -121,6 +123,7 @@ class RecorderNode(RigNode):
         self.final_metrics = self.done_status = False
         self.problem: str | None = None
         self.lost = False  # the problem is lost data (not an interrupt)
+        self.disk_full = False  # the problem is the bag's disk, full
         self.configs = 0  # run_config messages: one per run
         self.count = 0
         self.ready_when_connected([], [subscriptions[t] for t in required])
@@ -137,7 +140,12 @@ class RecorderNode(RigNode):
         topic, sequence = route.topic, route.sequence
         stamp = 0 if route.stamp_offset is None else stamp_ns(data, route.stamp_offset)
         if topic.name != VEHICLE_STATE.name or (stamp // self.h_ns // self.coupling) % self.state_every == 0:
-            self.writer.write(route.connection, stamp, data)
+            try:
+                self.writer.write(route.connection, stamp, data)
+            except BagDiskFullError as exc:  # what was written stays; close() writes the rest
+                self.problem, self.disk_full = str(exc), True
+                self.get_logger().fatal(f"{exc}: recording stops, the bag is closed and marked incomplete")
+                return
             self.count += 1
         try:
             if topic.name == RUN_CONFIG.name:
@@ -212,11 +220,15 @@ class RecorderNode(RigNode):
             )
         if self.problem:
             self.writer.set_custom_data(PROBLEM_KEY, self.problem)
-        self.writer.close()  # on an interrupt too: the bag stays readable
-        set_ros_distro(self.writer.path)
         state = f"incomplete: {self.problem}" if self.problem else "complete"
+        try:
+            self.writer.close()  # on an interrupt too: the bag stays readable
+        except (OSError, BagDiskFullError) as exc:  # not even the footer or metadata.yaml fit
+            self.disk_full, state = True, f"not closed: {exc} ({state})"
         with contextlib.suppress(BrokenPipeError):  # the orchestrator may be gone
             print(f"recorder: wrote {self.count} messages, bag {state}", flush=True)
+        if self.disk_full:
+            return int(ExitCode.FAILED)
         if self.lost:
             return int(ExitCode.DATA_LOSS)
         return int(ExitCode.INTERRUPTED if self.problem else ExitCode.OK)
