@@ -5,8 +5,8 @@ interpolated by bicubic Hermite
 patches that use the model's exact derivatives at the nodes, so the interpolant and its
 first derivatives are continuous; the speed axis is uniform in q = asinh(v / v_s), dense
 at low speed; the end-field damping force is tabulated over relative
-speed (odd in it) with cubic Hermite segments. Tables are cached on disk, keyed by a hash
-of every parameter that shapes them.
+speed (odd in it) with cubic Hermite segments. Tables are cached on disk (`table_cache`),
+keyed by a hash of every parameter and of the code that shapes them.
 """
 
 from __future__ import annotations
@@ -15,7 +15,6 @@ import dataclasses
 import functools
 import hashlib
 import json
-import os
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -36,12 +35,7 @@ TRACK_CHANNELS = ("lift", "drag", "lateral_damping", "heave_damping")
 _POWERS = np.arange(4.0)
 _DPOWERS = np.arange(4.0)
 _DEXP = np.array([0.0, 0.0, 1.0, 2.0])
-
-
-def default_cache_dir() -> Path:
-    """$PMEDS_ROS_CACHE_DIR, else ~/.cache/pmeds-ros."""
-    env = os.environ.get("PMEDS_ROS_CACHE_DIR")
-    return Path(env) if env else Path.home() / ".cache" / "pmeds-ros"
+CACHE_IO = "table_cache.py"  # how tables are stored, not what they hold: not in the key
 
 
 class OutOfTableError(RigError):
@@ -230,10 +224,12 @@ class ForceTables:
 
 @functools.cache
 def _source_hash() -> str:
-    """Hash of the electromagnetics code: a changed model never reads tables built by another."""
+    """Hash of the electromagnetics code but the cache's own I/O (`CACHE_IO`): a changed
+    model never reads tables built by another."""
     digest = hashlib.sha256()
     for path in sorted(Path(__file__).parent.glob("*.py")):
-        digest.update(path.read_bytes())
+        if path.name != CACHE_IO:
+            digest.update(path.read_bytes())
     return digest.hexdigest()
 
 
@@ -295,15 +291,8 @@ def load_tables(
     cache_dir: Path | None = None,
     progress: Callable[[int, int], None] | None = None,
 ) -> ForceTables:
-    """The tables for `model`, from the cache when present, else built and stored."""
-    directory = cache_dir or default_cache_dir()
-    path = directory / f"forces-{table_key(model)}.npz"
-    if path.exists():
-        with np.load(path) as stored:
-            return ForceTables({name: stored[name] for name in stored.files})
-    data = build_tables(model, progress)
-    directory.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(".tmp.npz")
-    np.savez(tmp, **data)  # type: ignore[arg-type]
-    tmp.replace(path)  # atomic: parallel runs never read half a file
-    return ForceTables(data)
+    """The tables for `model`, from the cache (`table_cache.load_tables`) when a usable
+    file is there, else built and stored."""
+    from pmeds_ros.physics.electromagnetics import table_cache
+
+    return table_cache.load_tables(model, cache_dir, progress)
