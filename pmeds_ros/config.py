@@ -2,7 +2,11 @@
 
 Every file is checked against the dataclass's types and constraints before anything
 starts; a bad file raises ConfigError with one line per problem, naming the file, the
-key and what was expected.
+key and what was expected. Every user's YAML (configuration files, sweep and design grids,
+KEY=VALUE overrides) is read by `parse_yaml`: a file of at most `MAX_FILE_BYTES`, no
+aliases (an alias bomb of a few hundred bytes expands to gigabytes; a configuration has
+no need of them), nested at most `MAX_DEPTH` deep; and each error echoes at most a
+shortened value (`errors.shown`) and `errors.MESSAGE_LINES` problems.
 """
 
 from __future__ import annotations
@@ -14,7 +18,7 @@ import yaml
 from pydantic import TypeAdapter, ValidationError
 
 from pmeds_ros import resources
-from pmeds_ros.errors import ConfigurationError
+from pmeds_ros.errors import MESSAGE_LINES, ConfigurationError, shorten, shown
 from pmeds_ros.physics.electromagnetics.model import Electromagnetics
 from pmeds_ros.physics.scenario import Scenario
 
@@ -22,24 +26,72 @@ T = TypeVar("T")
 
 CONFIG_DIR = resources.CONFIG_DIR  # the shipped configurations (package data)
 DEFAULT_ELECTROMAGNETICS = resources.ELECTROMAGNETICS
+MAX_FILE_BYTES = 1_000_000  # a configuration file (the shipped ones are a few kB)
+MAX_DEPTH = 20  # mappings and lists in one another (the shipped files nest 4 deep)
 
 
 class ConfigError(ConfigurationError, ValueError):
     """A configuration file that cannot be used; the message says where and why."""
 
 
+class _RefusedYAMLError(Exception):
+    """YAML that `parse_yaml` does not read: the message says where and why."""
+
+
+class _ConfigLoader(yaml.SafeLoader):
+    """PyYAML's safe loader, refusing aliases and nesting deeper than MAX_DEPTH (its
+    composer recurses per level: a deep file would end in a RecursionError)."""
+
+    def __init__(self, stream: str) -> None:
+        super().__init__(stream)
+        self.depth = 0
+
+    def compose_node(self, parent: yaml.Node | None, index: int) -> yaml.Node | None:
+        event: yaml.Event = self.peek_event()  # type: ignore[no-untyped-call]
+        line = event.start_mark.line + 1 if event.start_mark is not None else "?"
+        if isinstance(event, yaml.AliasEvent):
+            anchor = event.anchor
+            raise _RefusedYAMLError(f"line {line}: alias *{shorten(str(anchor), 40)}: aliases are not read here")
+        if self.depth >= MAX_DEPTH:
+            raise _RefusedYAMLError(f"line {line}: nested more than {MAX_DEPTH} deep")
+        self.depth += 1
+        try:
+            return super().compose_node(parent, index)
+        finally:
+            self.depth -= 1
+
+
+def parse_yaml(text: str, source: str) -> Any:
+    """The value of YAML `text` (a file's or a KEY=VALUE's), for `source` in messages:
+    ConfigError if it is longer than MAX_FILE_BYTES, not valid YAML, has an alias or nests
+    deeper than MAX_DEPTH."""
+    if len(text) > MAX_FILE_BYTES:
+        raise ConfigError(f"{source}: {len(text):,} characters, more than a configuration's {MAX_FILE_BYTES:,}")
+    loader = _ConfigLoader(text)
+    try:
+        return loader.get_single_data()
+    except _RefusedYAMLError as exc:
+        raise ConfigError(f"{source}: {exc}") from None
+    except yaml.YAMLError as exc:
+        raise ConfigError(shorten(f"{source}: not valid YAML: {exc}".replace("\n", " "), 300)) from None
+    finally:
+        loader.dispose()
+
+
 def read_yaml(path: Path) -> dict[str, Any]:
-    """The mapping at the top of a YAML file."""
+    """The mapping at the top of a YAML file (`parse_yaml`)."""
     if not path.is_file():
         raise ConfigError(f"{path}: no such file")
     try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8"))
+        size = path.stat().st_size
+        if size > MAX_FILE_BYTES:  # not read at all
+            raise ConfigError(f"{path}: {size:,} bytes, more than a configuration's {MAX_FILE_BYTES:,}")
+        text = path.read_text(encoding="utf-8")
     except OSError as exc:
         raise ConfigError(f"{path}: cannot read it: {exc.strerror or exc}") from None
     except UnicodeDecodeError as exc:
         raise ConfigError(f"{path}: not UTF-8 text (byte {exc.start}): not a YAML file?") from None
-    except yaml.YAMLError as exc:
-        raise ConfigError(f"{path}: not valid YAML: {exc}".replace("\n", " ")) from exc
+    data = parse_yaml(text, str(path))
     if not isinstance(data, dict):
         raise ConfigError(f"{path}: expected a mapping of keys at the top level, got {type(data).__name__}")
     return data
@@ -51,13 +103,17 @@ def validate(cls: type[T], data: dict[str, Any], source: str) -> T:
         return TypeAdapter(cls).validate_python(data)
     except ValidationError as exc:
         lines = []
-        for err in exc.errors():
-            key = ".".join(str(p) for p in err["loc"]) or "(top level)"
-            shown = err["type"] != "missing" and not isinstance(err.get("input"), dict)  # a mapping is too long
-            got = f" (got {err.get('input')!r})" if shown else ""
+        errors = exc.errors()
+        kept = MESSAGE_LINES - 1  # and a line that says how many more
+        for err in errors[:kept]:
+            key = shorten(".".join(str(p) for p in err["loc"]), 120) or "(top level)"
+            echoed = err["type"] != "missing" and not isinstance(err.get("input"), dict)  # a mapping is too long
+            got = f" (got {shown(err.get('input'))})" if echoed else ""
             message = "unknown key" if err["type"] == "unexpected_keyword_argument" else err["msg"]
-            message = message.removeprefix("Value error, ")
+            message = shorten(message.removeprefix("Value error, "), 300)
             lines.append(f"{source}: {key}: {message}{got}")
+        if len(errors) > kept:
+            lines.append(f"{source}: ... and {len(errors) - kept:,} more problems")
         raise ConfigError("\n".join(lines)) from None
 
 
@@ -72,20 +128,18 @@ DEFAULT_SCENARIO = resources.DEFAULT_SCENARIO
 def apply_override(data: dict[str, Any], override: str, source: str) -> None:
     """Set `key.sub=value` (value parsed as YAML) in `data`; the key must exist."""
     if "=" not in override:
-        raise ConfigError(f"{source}: override {override!r}: expected KEY=VALUE, e.g. run.speed=100")
+        raise ConfigError(f"{source}: override {shown(override)}: expected KEY=VALUE, e.g. run.speed=100")
     dotted, text = override.split("=", 1)
     *parents, leaf = dotted.strip().split(".")
+    dotted = shorten(dotted, 120)  # as named in messages
     node: Any = data
     for i, part in enumerate(parents):
         if not isinstance(node, dict) or part not in node:
-            raise ConfigError(f"{source}: override {dotted}: unknown key {'.'.join(parents[: i + 1])}")
+            raise ConfigError(f"{source}: override {dotted}: unknown key {shorten('.'.join(parents[: i + 1]), 120)}")
         node = node[part]
     if not isinstance(node, dict) or leaf not in node:
         raise ConfigError(f"{source}: override {dotted}: unknown key {dotted}")
-    try:
-        node[leaf] = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        raise ConfigError(f"{source}: override {dotted}: value is not valid YAML: {text!r}") from exc
+    node[leaf] = parse_yaml(text, f"{source}: override {dotted}: value {shown(text)}")
 
 
 def resolve_scenario(path: Path, overrides: list[str] | None = None) -> dict[str, Any]:

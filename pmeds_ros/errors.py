@@ -23,6 +23,7 @@ Interrupts (status 130) stay KeyboardInterrupt.
 
 from __future__ import annotations
 
+import reprlib
 from typing import ClassVar
 
 from pmeds_ros.interface.exit_codes import ExitCode
@@ -68,10 +69,39 @@ class OrchestratorGoneError(RigError):
     kind = "orphaned"
 
 
+SHOWN_CHARACTERS = 60  # of a value a user gave, echoed in a message
+LINE_CHARACTERS = 500  # of one line of an error message
+MESSAGE_LINES = 25  # of one error message
+
+
+def shorten(text: str, limit: int) -> str:
+    """`text`, or its first `limit` characters and how many more there were."""
+    if len(text) <= limit:
+        return text
+    return f"{text[:limit]}... ({len(text) - limit:,} more characters)"
+
+
+def shown(value: object, limit: int = SHOWN_CHARACTERS) -> str:
+    """A value a user gave, as echoed in an error message: its repr, shortened (a
+    configuration value or a command-line word can be megabytes; reprlib never writes out
+    more than a few items of a list or mapping)."""
+    brief = reprlib.Repr()
+    brief.maxlevel, brief.maxlist, brief.maxtuple, brief.maxdict = 3, 6, 6, 4
+    brief.maxstring = brief.maxother = limit
+    return shorten(brief.repr(value), limit)
+
+
+def bounded_lines(lines: list[str], limit: int = MESSAGE_LINES) -> list[str]:
+    """The first `limit` lines, each shortened, and a line saying how many more there were."""
+    kept = [shorten(line, LINE_CHARACTERS) for line in lines[:limit]]
+    return [*kept, f"... and {len(lines) - limit:,} more"] if len(lines) > limit else kept
+
+
 def error_line(error: RigError, program: str) -> str:
     """The message of `error` for stderr: `program: kind: message`; a message of several
-    lines (every bad key of a file) follows `program: kinds:` on lines of its own."""
-    text = str(error)
+    lines (every bad key of a file) follows `program: kinds:` on lines of its own. Lines
+    and their number are bounded (`bounded_lines`), whatever the message echoes."""
+    text = "\n".join(bounded_lines(str(error).split("\n")))
     if "\n" in text:
         return f"{program}: {error.kind}s:\n{text}"
     return f"{program}: {error.kind}: {text}"

@@ -16,9 +16,98 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pmeds_ros.config import load_electromagnetics
+from pmeds_ros.config import CONFIG_DIR, MAX_FILE_BYTES, ConfigError, load_electromagnetics, load_scenario
 from pmeds_ros.physics.electromagnetics.force_tables import load_tables, table_key
 from pmeds_ros.physics.electromagnetics.model import Electromagnetics, TableGrid
+from tests.conftest import cli
+
+SCENARIO_TAIL = "vehicle: {model: single_unit}\ntrack: {}\nelectromagnetics: electromagnetics.yaml\n"
+
+
+def scenario_file(folder: Path, head: str) -> Path:
+    """A scenario file beside a copy of the shipped electromagnetics, with `head` first."""
+    (folder / "electromagnetics.yaml").write_text((CONFIG_DIR / "electromagnetics.yaml").read_text())
+    path = folder / "scenario.yaml"
+    path.write_text(head + SCENARIO_TAIL)
+    return path
+
+
+def alias_bomb(levels: int) -> str:
+    """`run.speed:` a list of 9^levels strings, written in about 50 bytes per level."""
+    lines = ['a0: &a0 ["x", "x", "x", "x", "x", "x", "x", "x", "x"]']
+    for i in range(1, levels):
+        lines.append(f"a{i}: &a{i} [{', '.join([f'*a{i - 1}'] * 9)}]")
+    return "\n".join(lines) + f"\nrun: {{speed: *a{levels - 1}}}\n"
+
+
+# ---- hostile configuration ----------------------------------------------------------
+
+
+@pytest.mark.parametrize("levels", [4, 7], ids=["200 bytes", "385 bytes"])
+def test_an_alias_bomb_is_one_short_line_naming_the_file_and_line(tmp_path: Path, levels: int) -> None:
+    """PyYAML expands aliases as shared references; the validation (and its message, which
+    echoed the whole value: 8 MB from 200 bytes) then walks billions of items."""
+    path = scenario_file(tmp_path, alias_bomb(levels))
+    result = cli("modes", str(path), timeout=300)
+    assert result.returncode == 2, result.stderr[:2000]
+    assert result.stderr.count("\n") == 1 and len(result.stderr) < 500, result.stderr[:2000]
+    assert f"{path}: line 2: alias *a0" in result.stderr
+
+
+def test_deep_nesting_is_one_line_not_a_recursion_error(tmp_path: Path) -> None:
+    path = scenario_file(tmp_path, "run: {speed: " + "[" * 5000 + "]" * 5000 + "}\n")
+    with pytest.raises(ConfigError, match="nested more than") as info:
+        load_scenario(path)
+    assert str(info.value).startswith(f"{path}: line 1: ")
+
+
+def test_a_huge_value_is_echoed_shortened(tmp_path: Path) -> None:
+    path = scenario_file(tmp_path, f"run: {{speed: '{'9' * (MAX_FILE_BYTES - 10_000)}'}}\n")
+    with pytest.raises(ConfigError, match=r"run\.speed") as info:
+        load_scenario(path)
+    assert "\n" not in str(info.value) and len(str(info.value)) < 400
+
+
+def test_a_file_beyond_the_size_limit_is_not_read(tmp_path: Path) -> None:
+    path = scenario_file(tmp_path, f"run: {{name: '{'x' * MAX_FILE_BYTES}'}}\n")
+    with pytest.raises(ConfigError, match=f"more than a configuration's {MAX_FILE_BYTES:,}") as info:
+        load_scenario(path)
+    assert len(str(info.value)) < 300
+
+
+def test_many_bad_keys_are_a_bounded_message(tmp_path: Path) -> None:
+    path = scenario_file(tmp_path, "run: {" + ", ".join(f"k{i}: 1" for i in range(5000)) + "}\n")
+    result = cli("modes", str(path))
+    assert result.returncode == 2
+    lines = result.stderr.splitlines()
+    assert 5 < len(lines) < 40 and "more problems" in result.stderr, result.stderr[:3000]
+
+
+@pytest.mark.parametrize(
+    "override,expected",
+    [
+        ("run.speed=" + "[" * 100 + "]" * 100, "nested more than"),
+        ("run.speed=*anchor", r"alias \*anchor"),
+        ("run.speed=" + "x" * 100_000, "Input should be a valid number"),
+        ("run.speed=[" + "a" * 100_000, "not valid YAML"),
+        ("run." + "k" * 100_000 + "=1", "unknown key"),
+    ],
+    ids=["deep", "alias", "long value", "long bad YAML", "long key"],
+)
+def test_hostile_overrides_are_one_short_line(override: str, expected: str) -> None:
+    with pytest.raises(ConfigError, match=expected) as info:
+        load_scenario(CONFIG_DIR / "single_unit.yaml", [override])
+    assert "\n" not in str(info.value) and len(str(info.value)) < 400, str(info.value)[:1000]
+
+
+@pytest.mark.parametrize("kind", ["sweep", "design --grid"])
+def test_sweep_and_design_grids_refuse_aliases(tmp_path: Path, kind: str) -> None:
+    path = tmp_path / "grid.yaml"
+    path.write_text("speeds: &s [50, 60]\nthicknesses: *s\n")
+    result = cli(*kind.split(), str(path), "--out", str(tmp_path / "out"))
+    assert result.returncode == 2 and f"{path}: line 2: alias *s" in result.stderr, result.stderr[-2000:]
+    assert not (tmp_path / "out").exists()
+
 
 # ---- the force-table cache ------------------------------------------------------------
 
