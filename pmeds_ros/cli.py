@@ -4,19 +4,29 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import signal
 import sys
+from typing import NoReturn
 
 from pmeds_ros.commands import COMMANDS
-from pmeds_ros.errors import RigError, error_line
+from pmeds_ros.errors import LINE_CHARACTERS, RigError, error_line, shorten
 from pmeds_ros.interface.exit_codes import ExitCode
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse's parser (and its verbs', which take its class) with its error message
+    bounded: argparse echoes the offending words, which can be of any length."""
+
+    def error(self, message: str) -> NoReturn:
+        super().error(shorten(message, LINE_CHARACTERS))
 
 
 def build_parser(only: str | None = None) -> argparse.ArgumentParser:
     """The parser of every verb, or with `only` of that verb alone: each verb's module is
     imported to build its parser, and some import plotting and scipy (1.7 s), which a
     `pmeds-ros run` need not pay."""
-    parser = argparse.ArgumentParser(
+    parser = Parser(
         prog="pmeds-ros",
         description="Virtual test rig for a permanent-magnet electrodynamic suspension (PMEDS) maglev vehicle "
         "with end-field damping plates (the paper: Fu et al., Actuators 2025, 14, 344). SI units throughout.",
@@ -48,6 +58,14 @@ def parse(parser: argparse.ArgumentParser, argv: list[str] | None) -> argparse.N
     return args
 
 
+def _silence_stdout() -> None:
+    """Send what is still buffered for stdout, and anything printed later, to /dev/null (its
+    reader is gone: Python's last flush would fail again, with a traceback)."""
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, sys.stdout.fileno())
+    os.close(devnull)
+
+
 def main(argv: list[str] | None = None) -> int:
     # A process started in the background by a non-interactive shell inherits SIGINT
     # ignored, and Python then leaves it so: Ctrl-C / SIGINT would not stop a run.
@@ -61,11 +79,16 @@ def main(argv: list[str] | None = None) -> int:
     args = parse(parser, argv)
     try:
         code: int = args.func(args)
+        sys.stdout.flush()  # here, where a closed stdout is caught, not at the interpreter's exit
     except RigError as exc:  # the one place a command's error becomes a message and a status
         print(error_line(exc, "pmeds-ros"), file=sys.stderr)
         return exc.exit_code
     except KeyboardInterrupt:
         print("pmeds-ros: interrupted", file=sys.stderr)
+        return ExitCode.INTERRUPTED
+    except BrokenPipeError:  # stdout's reader went away (`| head`): stopped as by Ctrl-C
+        _silence_stdout()
+        print("pmeds-ros: stopped: the reader of its output (stdout) went away", file=sys.stderr)
         return ExitCode.INTERRUPTED
     return code
 

@@ -8,25 +8,27 @@ from __future__ import annotations
 import argparse
 from collections.abc import Iterator
 from contextlib import contextmanager
-from pathlib import Path
 
 from distributed import Client, LocalCluster
+
+from pmeds_ros.commands.argument_types import at_least, nonempty, path
 
 
 def add_cluster_arguments(parser: argparse.ArgumentParser, default_workers: int) -> None:
     parser.add_argument(
         "--scheduler",
+        type=nonempty,
         default=None,
         metavar="ADDRESS",
         help="an existing Dask scheduler, e.g. tcp://10.0.0.5:8786 (`dask scheduler` on one host, `dask worker "
         "ADDRESS` on the others; README, 'Running on a cluster'); default: an embedded local cluster of --workers",
     )
     parser.add_argument(
-        "--scheduler-file", type=Path, default=None, help="the scheduler's file (`dask scheduler --scheduler-file`)"
+        "--scheduler-file", type=path, default=None, help="the scheduler's file (`dask scheduler --scheduler-file`)"
     )
     parser.add_argument(
         "--workers",
-        type=int,
+        type=at_least(1),
         default=default_workers,
         help="with the embedded cluster: worker processes, one task each at a time (default: the machine's cores, "
         "%(default)s)",

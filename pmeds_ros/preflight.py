@@ -1,5 +1,6 @@
 """Checks a run passes before its first node starts. Each failure is one ConfigError line
-(exit status 2) and nothing is started or written: no bag, no run folder.
+(exit status 2) and nothing is started or written: no bag, no run folder, no --bag-dir
+(the orchestrator creates it once every check has passed).
 
 What is checked: the run's name and bag folder, the ROS domain, the timeouts, that a
 trim exists, a measured track profile's contents, the time step against the fastest
@@ -9,12 +10,14 @@ does not grow with the run: the metrics, the track and the analysis stream.)
 
 from __future__ import annotations
 
-import os
+import math
 import shutil
 from dataclasses import dataclass
 from pathlib import Path
 
+from pmeds_ros.commands.argument_types import DOMAIN_IDS, existing_ancestor, folder_problem, name_problem
 from pmeds_ros.config import ConfigError
+from pmeds_ros.errors import shown
 from pmeds_ros.physics.electromagnetics.force_tables import ForceTables
 from pmeds_ros.physics.scenario import Scenario
 from pmeds_ros.physics.simulation.block_step import build_vehicle
@@ -23,8 +26,7 @@ from pmeds_ros.physics.vehicles.linear_model import linearise, modes
 from pmeds_ros.physics.vehicles.trim import TrimError
 from pmeds_ros.physics.vehicles.vehicle import Vehicle
 
-# ROS 2 domain IDs whose ports are valid on Linux for any number of participants (215-232 allow only a few)
-VALID_DOMAINS = (range(0, 102),)
+VALID_DOMAINS = (DOMAIN_IDS,)
 STEPS_PER_PERIOD = 10  # the fastest mode's period must span at least this many time steps
 DISK_SHARE = 0.9  # a run's bag may plan to use at most this share of the free disk
 
@@ -62,7 +64,7 @@ def check_run(scenario: Scenario, tables: ForceTables, place: RunPlace) -> Vehic
             f"{1.0 / (STEPS_PER_PERIOD * fastest.frequency):.2g} s"
         )
     planned = bag_bytes(scenario, vehicle.n_dof, vehicle.n_units, place.thin_state)
-    free = shutil.disk_usage(place.bag_dir).free
+    free = shutil.disk_usage(existing_ancestor(place.bag_dir)).free
     if planned > DISK_SHARE * free:
         raise ConfigError(
             f"run.duration: {run.duration:g} s ({run.n_steps} steps) writes a bag of about {planned / 1e9:,.1f} GB, "
@@ -85,22 +87,17 @@ def bag_bytes(scenario: Scenario, n_dof: int, n_units: int, thin_state: int = 1)
 
 def check_place(place: RunPlace) -> None:
     """The run's name, bag folder, domain and timeouts."""
-    name = place.name
-    if not name or name in (".", "..") or "/" in name or name.startswith("-"):
-        raise ConfigError(f"--name {name!r}: a run name is one folder name inside --bag-dir (no '/', not . or ..)")
-    if place.bag_dir.exists() and not place.bag_dir.is_dir():
-        raise ConfigError(f"--bag-dir {place.bag_dir}: exists and is not a folder")
-    try:
-        place.bag_dir.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise ConfigError(f"--bag-dir {place.bag_dir}: cannot create it: {exc.strerror or exc}") from None
-    if not os.access(place.bag_dir, os.W_OK | os.X_OK):
-        raise ConfigError(f"--bag-dir {place.bag_dir}: not writable")
+    problem = name_problem(place.name)
+    if problem is not None:
+        raise ConfigError(f"--name {shown(place.name)}: {problem}")
+    problem = folder_problem(place.bag_dir)
+    if problem is not None:
+        raise ConfigError(f"--bag-dir {place.bag_dir}: {problem}")
     if place.domain_id is not None and not any(place.domain_id in r for r in VALID_DOMAINS):
         raise ConfigError(
             f"--domain-id {place.domain_id}: use a ROS 2 domain ID in 0-101 (215-232 allow only a few participants); "
             "0 is every ROS user's default, so a run picks 1-101 unless told"
         )
     for option, value in (("--stall-timeout", place.stall_timeout), ("--ready-timeout", place.ready_timeout)):
-        if not value > 0:
-            raise ConfigError(f"{option} {value:g}: must be > 0 s")
+        if not (value > 0 and math.isfinite(value)):
+            raise ConfigError(f"{option} {value:g}: must be > 0 s and finite")

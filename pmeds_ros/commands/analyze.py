@@ -15,6 +15,8 @@ from pmeds_ros.analysis.plots import plot_gaps_forces, plot_histories, plot_psds
 from pmeds_ros.analysis.run_data import compare, load_run, offline_metrics
 from pmeds_ros.analysis.tables import Row, write_tables
 from pmeds_ros.bagio import bag_problem
+from pmeds_ros.commands.argument_types import folder_problem, output_folder, path
+from pmeds_ros.errors import CommandFailedError, UsageError
 from pmeds_ros.interface.exit_codes import ExitCode
 from pmeds_ros.physics.ride.metrics import PointMetrics, grade
 
@@ -30,10 +32,10 @@ DESCRIPTION = (
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("bags", nargs="+", type=Path, help="bag folders written by `pmeds-ros run` (bags/<name>)")
+    parser.add_argument("bags", nargs="+", type=path, help="bag folders written by `pmeds-ros run` (bags/<name>)")
     parser.add_argument(
         "--out",
-        type=Path,
+        type=output_folder,
         default=None,
         help="where the plots and tables go (default: <bag>/analysis for one bag; bags/analysis for several)",
     )
@@ -52,7 +54,18 @@ def live_metrics(live: dict[str, dict[str, float]]) -> dict[str, PointMetrics]:
     return {point: PointMetrics(**values) for point, values in live.items()}
 
 
+def output_of(args: argparse.Namespace, bag: Path) -> Path:
+    """Where `bag`'s plots and tables go."""
+    default = bag / "analysis" if len(args.bags) == 1 else bag.parent / "analysis"
+    out: Path = args.out if args.out is not None else default
+    return out if len(args.bags) == 1 else out / bag.name
+
+
 def execute(args: argparse.Namespace) -> int:
+    for target in [output_of(args, bag) for bag in args.bags]:  # before any bag is read
+        problem = folder_problem(target)
+        if problem is not None:
+            raise UsageError(f"cannot write the analysis to {target}: {problem}; choose another --out")
     all_rows: list[Row] = []
     code = 0
     for bag in args.bags:
@@ -83,18 +96,18 @@ def execute(args: argparse.Namespace) -> int:
             print(f"{bag}: PARTIAL: {problem}; offline metrics over {span} only, no live metrics to compare")
             title = f"PARTIAL ride metrics of {run.name} ({span}; {problem})"
             code = ExitCode.FAILED
-        out = (
-            args.out if args.out is not None else (bag / "analysis" if len(args.bags) == 1 else bag.parent / "analysis")
-        )
-        target = out if len(args.bags) == 1 else out / bag.name
-        target.mkdir(parents=True, exist_ok=True)
+        target = output_of(args, bag)
         rows = rows_of(run.name, offline)
         all_rows += rows
-        written = write_tables(rows, target / "metrics", title)
-        if not args.no_plots:
-            written += [plot_histories(run, target), plot_gaps_forces(run, target)]
-            if run.psd:  # a thinned bag has no PSDs: they need every step
-                written.append(plot_psds(run, target))
+        try:
+            target.mkdir(parents=True, exist_ok=True)
+            written = write_tables(rows, target / "metrics", title)
+            if not args.no_plots:
+                written += [plot_histories(run, target), plot_gaps_forces(run, target)]
+                if run.psd:  # a thinned bag has no PSDs: they need every step
+                    written.append(plot_psds(run, target))
+        except OSError as exc:  # checked before, but a disk can fill or a folder go away meanwhile
+            raise CommandFailedError(f"{target}: cannot write the analysis: {exc.strerror or exc}") from None
         print("  wrote " + ", ".join(str(p) for p in written))
     if len(args.bags) > 1:
         out = args.out if args.out is not None else args.bags[0].parent / "analysis"

@@ -12,6 +12,7 @@ from typing import TypeVar
 from tqdm import tqdm
 
 from pmeds_ros.cluster import add_cluster_arguments, study_client
+from pmeds_ros.commands.argument_types import output_folder, path
 from pmeds_ros.config import CONFIG_DIR, DEFAULT_ELECTROMAGNETICS, load_electromagnetics, read_yaml, validate
 from pmeds_ros.design.figures import plot, write_csv
 from pmeds_ros.design.studies import DesignStudies, Study
@@ -33,10 +34,13 @@ DESCRIPTION = (
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
-        "--config", type=Path, default=DEFAULT_ELECTROMAGNETICS, help="electromagnetics YAML (default: %(default)s)"
+        "--config", type=path, default=DEFAULT_ELECTROMAGNETICS, help="electromagnetics YAML (default: %(default)s)"
     )
     parser.add_argument(
-        "--out", type=Path, default=Path("design"), help="folder for PNG, CSV and summary.md (default: %(default)s)"
+        "--out",
+        type=output_folder,
+        default=Path("design"),
+        help="folder for PNG, CSV and summary.md (default: %(default)s)",
     )
     parser.add_argument(
         "--only",
@@ -50,7 +54,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--grid",
         nargs="?",
         const=DEFAULT_GRID_FILE,
-        type=Path,
+        type=path,
         default=None,
         metavar="GRID.yaml",
         help="instead of the studies: the damping force over plate thickness x gap x speed x temperature on a Dask "

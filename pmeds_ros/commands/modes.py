@@ -5,11 +5,10 @@ from __future__ import annotations
 
 import argparse
 import json
-from pathlib import Path
 
 import numpy as np
 
-from pmeds_ros.commands.argument_types import within
+from pmeds_ros.commands.argument_types import output_file, within
 from pmeds_ros.commands.scenario_args import add_scenario_arguments, scenario_from_args
 from pmeds_ros.physics.electromagnetics.force_tables import load_tables
 from pmeds_ros.physics.simulation.block_step import build_vehicle
@@ -32,7 +31,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="list modes up to this frequency, Hz (default: %(default)s)",
     )
     parser.add_argument("--all", action="store_true", help="list repeated modes one by one (default: group them)")
-    parser.add_argument("--json", type=Path, default=None, help="also write every mode (shapes too) to this JSON file")
+    parser.add_argument(
+        "--json", type=output_file, default=None, help="also write every mode (shapes too) to this JSON file"
+    )
 
 
 def execute(args: argparse.Namespace) -> int:

@@ -11,11 +11,10 @@ from __future__ import annotations
 
 import argparse
 import time
-from pathlib import Path
 
 from rosbags.rosbag2 import Reader, ReaderError
 
-from pmeds_ros.commands.argument_types import non_negative
+from pmeds_ros.commands.argument_types import at_least, domain_id, path, positive_seconds, within
 from pmeds_ros.errors import CommandFailedError, UsageError
 from pmeds_ros.interface.exit_codes import ExitCode
 from pmeds_ros.interface.topics import RUN_CONFIG
@@ -29,16 +28,16 @@ DESCRIPTION = (
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("bag", type=Path, help="bag folder written by `pmeds-ros run`")
+    parser.add_argument("bag", type=path, help="bag folder written by `pmeds-ros run`")
     parser.add_argument(
         "--rate",
-        type=non_negative,
+        type=within(0.0, 1e6),
         default=1.0,
         help="x real time on the recorded simulated time; 0: as fast as possible (default: %(default)s)",
     )
     parser.add_argument("--topics", nargs="+", default=None, help="only these topics (default: all recorded)")
     parser.add_argument(
-        "--domain-id", type=int, default=None, help="ROS_DOMAIN_ID to publish on (default: $ROS_DOMAIN_ID)"
+        "--domain-id", type=domain_id, default=None, help="ROS_DOMAIN_ID to publish on (default: $ROS_DOMAIN_ID)"
     )
     parser.add_argument(
         "--discovery-range",
@@ -48,12 +47,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--wait-for-subscribers",
-        type=int,
+        type=at_least(0),
         default=0,
         metavar="N",
         help="before publishing, wait until every topic has N subscribers (default: %(default)s)",
     )
-    parser.add_argument("--timeout", type=float, default=30.0, help="s to wait for subscribers (default: %(default)s)")
+    parser.add_argument(
+        "--timeout", type=positive_seconds, default=30.0, help="s to wait for subscribers (default: %(default)s)"
+    )
 
 
 def execute(args: argparse.Namespace) -> int:

@@ -6,13 +6,14 @@ import argparse
 from pathlib import Path
 
 from pmeds_ros.analysis.summary import summary
-from pmeds_ros.commands.argument_types import every_nth, within
+from pmeds_ros.commands.argument_types import every_nth, name_problem, path, within
 from pmeds_ros.commands.scenario_args import add_scenario_arguments, scenario_from_args
-from pmeds_ros.errors import UsageError
+from pmeds_ros.errors import UsageError, shown
 from pmeds_ros.interface.exit_codes import ExitCode
 from pmeds_ros.interface.topics import CONTROL_COMMAND, MARKERS, NAMESPACE
 from pmeds_ros.orchestrator import RunError, RunOptions, run
 from pmeds_ros.physics.scenario import Scenario
+from pmeds_ros.preflight import RunPlace, check_place
 
 HELP = "run a scenario through the ROS 2 node graph and record it to bags/<name>/"
 DESCRIPTION = (
@@ -41,7 +42,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="ROS_AUTOMATIC_DISCOVERY_RANGE for the nodes "
         "(default: %(default)s; SUBNET lets other machines see the run)",
     )
-    parser.add_argument("--bag-dir", type=Path, default=Path("bags"), help="where bags go (default: %(default)s)")
+    parser.add_argument("--bag-dir", type=path, default=Path("bags"), help="where bags go (default: %(default)s)")
     parser.add_argument(
         "--name", default=None, help="run name, the bag folder's name (default: <run.name>-<date-time>)"
     )
@@ -63,7 +64,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--start-skyhook",
-        type=float,
+        type=within(0.0, 1e9),  # the skyhook node's `gain` parameter's range
         default=None,
         metavar="GAIN",
         help="start the example skyhook controller (N s/m) with the run; implies --controller lockstep unless given",
@@ -130,6 +131,11 @@ def execute(args: argparse.Namespace) -> int:
     variants = [("", own)]
     if args.compare_original:
         variants = [("damped", [*own, "vehicle.damped=true"]), ("original", [*own, "vehicle.damped=false"])]
+    for label, _ in variants:  # every run's name before the first run starts
+        name = variant_name(args, label)
+        problem = None if name is None else name_problem(name)
+        if problem is not None:
+            raise UsageError(f"--name {shown(name)}: {problem}")
     code = 0
     for label, variant in variants:
         if label:
@@ -140,14 +146,31 @@ def execute(args: argparse.Namespace) -> int:
     return code
 
 
+def variant_name(args: argparse.Namespace, label: str) -> str | None:
+    """The run name of the variant `label` ('' for a single run), None for the default."""
+    return f"{args.name}-{label}" if args.name and label else args.name
+
+
 def run_variant(args: argparse.Namespace, own: list[str], label: str) -> int:
     """One run of the command line's scenario with the overrides `own` of this variant."""
     choice = scenario_from_args(args, own)
+    name = variant_name(args, label)
+    # the name, bag folder, domain and timeouts before the force tables (a first build takes
+    # minutes): one line, exit status 2; the orchestrator checks the rest (preflight.check_run)
+    check_place(
+        RunPlace(
+            args.bag_dir,
+            choice.scenario.run.name if name is None else name,
+            args.domain_id,
+            args.stall_timeout,
+            args.ready_timeout,
+            args.thin_state,
+        )
+    )
     if args.fit_excitation:
         scale = fitted_scale(choice.scenario)
         choice = scenario_from_args(args, [*own, f"track.scale={scale!r}"])
     scenario, resolved = choice.scenario, choice.resolved
-    name = f"{args.name}-{label}" if args.name and label else args.name
     options = RunOptions(
         rate=args.rate,
         domain_id=args.domain_id,

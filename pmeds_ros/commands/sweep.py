@@ -20,6 +20,7 @@ from pmeds_ros.analysis.sweep_figures import all_figures
 from pmeds_ros.analysis.tables import write_tables
 from pmeds_ros.bagio import read_messages
 from pmeds_ros.cluster import add_cluster_arguments, study_client
+from pmeds_ros.commands.argument_types import output_folder
 from pmeds_ros.commands.scenario_args import split_first
 from pmeds_ros.config import CONFIG_DIR, validate
 from pmeds_ros.interface.exit_codes import ExitCode
@@ -52,7 +53,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_cluster_arguments(parser, os.cpu_count() or 1)
     parser.add_argument(
         "--out",
-        type=Path,
+        type=output_folder,
         default=None,
         help="folder for the bags and the report, shared by every worker's host (default: bags/sweep-<name>)",
     )

@@ -17,6 +17,7 @@ from typing import TYPE_CHECKING, Any
 
 import yaml
 
+from pmeds_ros.commands.argument_types import at_least, domain_id, nonempty, positive_seconds
 from pmeds_ros.interface.exit_codes import ExitCode
 from pmeds_ros.interface.topics import VEHICLE_STATE
 
@@ -39,15 +40,17 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     ):
         p = actions.add_parser(name, help=text, description=text)
         if name != "list":
-            p.add_argument("topic", help=f"topic name, e.g. {VEHICLE_STATE.path}")
-        p.add_argument("--domain-id", type=int, default=None, help="ROS domain of the run (default: $ROS_DOMAIN_ID)")
+            p.add_argument("topic", type=nonempty, help=f"topic name, e.g. {VEHICLE_STATE.path}")
+        p.add_argument(
+            "--domain-id", type=domain_id, default=None, help="ROS domain of the run (default: $ROS_DOMAIN_ID)"
+        )
         if name == "echo":
             p.add_argument("--once", action="store_true", help="print one message and exit")
         if name != "list":
-            p.add_argument("--count", type=int, default=0, help="stop after N messages (default: until Ctrl-C)")
+            p.add_argument("--count", type=at_least(0), default=0, help="stop after N messages (default: until Ctrl-C)")
         p.add_argument(
             "--timeout",
-            type=float,
+            type=positive_seconds,
             default=10.0,
             help="s to wait for the topic to appear; list: at most this long for discovery to settle "
             "(default: %(default)s)",

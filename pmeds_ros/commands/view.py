@@ -19,6 +19,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+from pmeds_ros.commands.argument_types import domain_id, nonempty, output_file, whole
 from pmeds_ros.interface.foxglove_layout import CAR_FRAME, LAYOUT_FILE
 from pmeds_ros.interface.topics import CLOCK, FRAME, NAMESPACE, RUN_CONFIG
 
@@ -33,13 +34,18 @@ CAR_FRAME_TOPIC = f"{NAMESPACE}/car_frame"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--domain-id", type=int, default=None, help="ROS domain of the run (default: $ROS_DOMAIN_ID)")
-    parser.add_argument("--host", default="127.0.0.1", help="address to serve on (default: %(default)s, this host)")
     parser.add_argument(
-        "--port", type=int, default=8765, help="WebSocket port; 0 picks a free one (default: %(default)s)"
+        "--domain-id", type=domain_id, default=None, help="ROS domain of the run (default: $ROS_DOMAIN_ID)"
+    )
+    parser.add_argument(
+        "--host", type=nonempty, default="127.0.0.1", help="address to serve on (default: %(default)s, this host)"
+    )
+    parser.add_argument(
+        "--port", type=whole(0, 65535), default=8765, help="WebSocket port; 0 picks a free one (default: %(default)s)"
     )
     parser.add_argument(
         "--write-layout",
+        type=output_file,
         metavar="FILE",
         default=None,
         help=f"write the Foxglove layout to FILE and exit (the repository's copy: config/{LAYOUT_FILE.name})",

@@ -8,6 +8,7 @@ from __future__ import annotations
 import dataclasses
 import io
 import os
+import re
 import subprocess
 import sys
 import textwrap
@@ -245,3 +246,78 @@ def test_two_first_builds_of_one_table_do_not_clobber_each_other(tmp_path: Path)
     assert [p.name for p in cache.iterdir()] == [f"forces-{table_key(tiny_model())}.npz"]  # no temporary left
     tables = load_tables(tiny_model(), cache)
     assert float(tables.data["lift"].sum()).hex() == results[0][0].strip()
+
+
+# ---- options checked before anything starts ----------------------------------------
+
+LONG = "9" * 100_000  # a command-line word of 100 kB (Linux allows 128 kB)
+OPTIONS = [
+    (["run", "--rate", "inf"], "argument --rate: inf: must be >= 0"),
+    (["run", "--rate", "nan"], "argument --rate: nan: must be >= 0"),
+    (["run", "--rate", "-1"], "argument --rate: -1: must be >= 0"),
+    (["run", "--rate", LONG], "argument --rate: 999"),
+    (["run", "--thin-state", "0"], "argument --thin-state: 0: must be >= 1"),
+    (["run", "--start-skyhook", "nan"], "argument --start-skyhook: nan: must be >= 0"),
+    (["run", "--start-skyhook", "-5"], "argument --start-skyhook: -5: must be >= 0"),
+    (["run", "--name", ""], "--name '': a run name is one folder name"),
+    (["run", "--name", "x" * 252], "252 bytes: a run name has at most 251"),
+    (["run", "--name", "x" * 250, "--compare-original"], "-damped': 257 bytes: a run name has at most 251"),
+    (["run", "--name", "a/b"], "--name 'a/b': a run name is one folder name"),
+    (["run", "--stall-timeout", "inf"], "--stall-timeout inf: must be > 0 s and finite"),
+    (["run", "--ready-timeout", "nan"], "--ready-timeout nan: must be > 0 s and finite"),
+    (["run", "--domain-id", "500"], "--domain-id 500: use a ROS 2 domain ID in 0-101"),
+    (["run", "--bag-dir", ""], "argument --bag-dir: a path must not be empty"),
+    (["run", "--bag-dir", "FILE/bags"], "bags: cannot create it: "),
+    (["play", "BAG", "--domain-id", "500"], "argument --domain-id: 500: use a ROS 2 domain ID in 0-101"),
+    (["play", "BAG", "--timeout", "nan"], "argument --timeout: nan: a duration must be > 0 s and finite"),
+    (["play", "BAG", "--rate", "inf"], "argument --rate: inf: must be >= 0"),
+    (["play", "BAG", "--wait-for-subscribers", "-1"], "argument --wait-for-subscribers: -1: must be >= 0"),
+    (["play", ""], "argument bag: a path must not be empty"),
+    (["topic", "echo", "/pmeds/clock", "--count", "-1"], "argument --count: -1: must be >= 0"),
+    (["topic", "list", "--timeout", "inf"], "argument --timeout: inf: a duration must be > 0 s"),
+    (["topic", "list", "--domain-id", "-1"], "argument --domain-id: -1: use a ROS 2 domain ID"),
+    (["topic", "echo", ""], "argument topic: must not be empty"),
+    (["view", "--port", "70000"], "argument --port: 70000: must be >= 0 and <= 65535"),
+    (["view", "--host", ""], "argument --host: must not be empty"),
+    (["view", "--write-layout", "FILE/layout.json"], "argument --write-layout: its folder"),
+    (["sweep", "--workers", "0", "--out", "OUT"], "argument --workers: 0: must be >= 1"),
+    (["sweep", "--out", "FILE/out"], "argument --out: cannot create it: "),
+    (["design", "--out", "FILE/out"], "argument --out: cannot create it: "),
+    (["design", "--config", ""], "argument --config: a path must not be empty"),
+    (["modes", "--json", "FILE/modes.json"], "argument --json: its folder"),
+    (["modes", "--json", "BAG"], "argument --json: is a folder, not a file"),
+    (["analyze", "BAG", "--out", "FILE/out"], "argument --out: cannot create it: "),
+    (["analyze", "BAG"], "cannot write the analysis to BAG/analysis: exists and is not a folder"),
+]
+
+
+@pytest.mark.parametrize("words,expected", OPTIONS, ids=[" ".join(w)[:60] for w, _ in OPTIONS])
+def test_options_that_cannot_be_used_exit_2_before_anything_starts(
+    tmp_path: Path, words: list[str], expected: str
+) -> None:
+    """Exit status 2 with one short message (argparse's usage and one line, or one line),
+    and nothing made: no node, no bag folder, no output folder."""
+    stray, bag, out = tmp_path / "a-file", tmp_path / "bag", tmp_path / "out"
+    stray.write_text("not a folder")
+    bag.mkdir()
+    (bag / "analysis").write_text("a file where the analysis would go")
+    places = {"FILE": str(stray), "BAG": str(bag), "OUT": str(out)}
+    words = [places.get(w.split("/")[0], w.split("/")[0]) + w[len(w.split("/")[0]) :] for w in words]
+    expected = expected.replace("BAG", str(bag))
+    bags = tmp_path / "bags"
+    extra = ["--bag-dir", str(bags), "run.duration=1.5", "run.settle_time=0.3"]
+    result = cli(*words, *(extra if words[0] == "run" and "--bag-dir" not in words else []), timeout=300)
+    assert result.returncode == 2, (result.stdout + result.stderr)[-3000:]
+    last = result.stderr.strip().splitlines()[-1]
+    assert re.match(r"pmeds-ros( [a-z ]+: error)?: ", last) and expected in last, last[:3000]
+    assert "Traceback" not in result.stderr and len(result.stderr) < 3000, result.stderr[-3000:]
+    assert "ROS_DOMAIN_ID" not in result.stdout
+    assert not bags.exists() and not out.exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a-file", "bag"]  # nothing left behind, not a probe
+
+
+def test_run_help_still_explains_the_options() -> None:
+    result = cli("run", "--help")
+    assert result.returncode == 0
+    for option in ("--rate RATE", "--name NAME", "--thin-state N", "--start-skyhook GAIN", "--bag-dir BAG_DIR"):
+        assert option in result.stdout, result.stdout
