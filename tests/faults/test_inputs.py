@@ -20,7 +20,7 @@ import pytest
 from pmeds_ros.config import CONFIG_DIR, MAX_FILE_BYTES, ConfigError, load_electromagnetics, load_scenario
 from pmeds_ros.physics.electromagnetics.force_tables import load_tables, table_key
 from pmeds_ros.physics.electromagnetics.model import Electromagnetics, TableGrid
-from tests.conftest import cli
+from tests.conftest import cli, node_pids, raw_by_topic, start_run
 
 SCENARIO_TAIL = "vehicle: {model: single_unit}\ntrack: {}\nelectromagnetics: electromagnetics.yaml\n"
 
@@ -321,3 +321,31 @@ def test_run_help_still_explains_the_options() -> None:
     assert result.returncode == 0
     for option in ("--rate RATE", "--name NAME", "--thin-state N", "--start-skyhook GAIN", "--bag-dir BAG_DIR"):
         assert option in result.stdout, result.stdout
+
+
+def test_a_run_refused_by_preflight_leaves_no_bag_folder(tmp_path: Path) -> None:
+    """A check after the bag folder's (the time step against the fastest mode) refuses the
+    run: the folder, which did not exist, still does not."""
+    bags = tmp_path / "deep" / "bags"
+    result = cli("run", "run.time_step=1.0", "run.duration=10", "--bag-dir", str(bags), "--quiet", timeout=300)
+    assert result.returncode == 2 and "run.time_step: 1 s is more than" in result.stderr, result.stderr
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.graph
+def test_a_closed_stdout_stops_the_run_like_ctrl_c(tmp_path: Path) -> None:
+    """`pmeds-ros run | head -2`: the run's next line finds its reader gone; every node is
+    stopped, the bag holds what was recorded, one line on stderr, exit status 130."""
+    run, domain = start_run("run.duration=30", "--bag-dir", str(tmp_path), "--name", "piped")
+    assert run.stdout is not None and run.stderr is not None
+    run.stdout.close()  # what `head` does once it has its lines
+    try:
+        err = run.stderr.read()
+        run.wait(timeout=300)
+    finally:
+        if run.poll() is None:
+            run.kill()
+    assert run.returncode == 130, err
+    assert err.strip() == "pmeds-ros: stopped: the reader of its output (stdout) went away", err
+    assert node_pids(domain, "pmeds_ros.nodes") == []
+    assert raw_by_topic(tmp_path / "piped")["/pmeds/vehicle_state"]  # a readable bag, with what was recorded
