@@ -1,12 +1,11 @@
 """Bag recorder node: writes every recorded topic of the run to a rosbag2 bag (MCAP
 storage, metadata version 9) with rosbags' Writer on the rig's MCAP storage (`bag_writer`:
 CRCs, rosbag2 Jazzy's channel metadata, a reserve for a full disk), as serialised bytes
-straight from DDS. The
-run's topics are the run plan's (`interface.plan`, parameter `run_plan`); without a plan,
-the recorded topics of the rig's own nodes (interface.topics). Each topic's metadata holds
-the QoS its publisher offers (`bagio.offered_qos`, so that `ros2 bag play` keeps the
-transient-local topics transient local), its type description hash (RIHS01) and
-`ros_distro: jazzy`.
+straight from DDS. The run's topics are the run plan's (`interface.plan`, parameter
+`run_plan`); without a plan, the recorded topics of the rig's own nodes (interface.topics).
+Each topic's metadata holds the QoS its publisher offers (`bagio.offered_qos`, so that
+`ros2 bag play` keeps the transient-local topics transient local), its type description
+hash (RIHS01) and `ros_distro: jazzy`.
 
 Log times are the messages' simulated-time stamps, so reruns give identical bags. Topics
 are recorded under their resolved names (remapping applies). Every topic with a
