@@ -194,10 +194,21 @@ def test_a_table_of_another_grid_under_the_key_is_rebuilt(
     assert tables.data["lift"].shape[0] == 5 and lift.shape[0] == 4
 
 
+def test_a_cache_that_cannot_be_written_is_one_warning(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """The tables are built and used; one line says they were not stored, and where."""
+    blocked = tmp_path / "a-file"
+    blocked.write_text("not a folder")
+    tables = load_tables(tiny_model(), blocked / "cache")
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1 and "force table not cached" in lines[0] and str(blocked) in lines[0], lines
+    assert tables.data["lift"].shape == (4, 4)
+
+
 RACE = textwrap.dedent(
     """
     import os, sys, time
     from pathlib import Path
+    sys.path.insert(0, sys.argv[3])  # the repository, for the tests' tiny model
     import numpy as np
     from tests.faults.test_inputs import tiny_model
     from pmeds_ros.physics.electromagnetics.force_tables import load_tables
@@ -231,7 +242,7 @@ def test_two_first_builds_of_one_table_do_not_clobber_each_other(tmp_path: Path)
     env = {**os.environ, "PMEDS_ROS_CACHE_DIR": str(cache)}
     builds = [
         subprocess.Popen(
-            [sys.executable, "-c", RACE, str(meeting), "2"],
+            [sys.executable, "-c", RACE, str(meeting), "2", str(Path(__file__).parents[2])],
             stdout=subprocess.PIPE,
             stderr=subprocess.PIPE,
             text=True,
@@ -349,3 +360,13 @@ def test_a_closed_stdout_stops_the_run_like_ctrl_c(tmp_path: Path) -> None:
     assert err.strip() == "pmeds-ros: stopped: the reader of its output (stdout) went away", err
     assert node_pids(domain, "pmeds_ros.nodes") == []
     assert raw_by_topic(tmp_path / "piped")["/pmeds/vehicle_state"]  # a readable bag, with what was recorded
+
+
+def test_any_error_message_is_bounded() -> None:
+    """The last guard, whatever a message echoes: lines and their number."""
+    from pmeds_ros.errors import LINE_CHARACTERS, MESSAGE_LINES, UsageError, error_line
+
+    text = error_line(UsageError("\n".join(["x" * 100_000] * 1000)), "pmeds-ros")
+    lines = text.splitlines()
+    assert len(lines) == 1 + MESSAGE_LINES + 1 and lines[-1] == "... and 975 more"
+    assert all(len(line) < LINE_CHARACTERS + 40 for line in lines)

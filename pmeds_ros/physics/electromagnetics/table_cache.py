@@ -106,5 +106,12 @@ def load_tables(
         except ValueError as exc:
             print(f"pmeds-ros: warning: force table {path} cannot be used: {exc}; rebuilding it", file=sys.stderr)
     data = force_tables.build_tables(model, progress)
-    write_table(path, data)
+    try:
+        write_table(path, data)
+    except OSError as exc:  # a read-only or full cache: the tables serve this process alone
+        print(
+            f"pmeds-ros: warning: force table not cached, {path.parent}: {exc.strerror or exc}; "
+            "each process builds its own (set PMEDS_ROS_CACHE_DIR to a folder that can be written)",
+            file=sys.stderr,
+        )
     return force_tables.ForceTables(data)
