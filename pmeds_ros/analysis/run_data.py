@@ -12,11 +12,10 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 from scipy.signal import welch
 
 from pmeds_ros.bagio import bag_thinning, final_metrics, read_messages
-from pmeds_ros.config import validate
+from pmeds_ros.config import parse_yaml, validate
 from pmeds_ros.interface.topics import MAGNET_FORCES, RUN_CONFIG, VEHICLE_STATE
 from pmeds_ros.physics.arrays import FloatArray, IntArray
 from pmeds_ros.physics.electromagnetics.force_tables import ForceTables, load_tables
@@ -159,7 +158,7 @@ def load_run(bag: Path, tables: ForceTables | None = None) -> RunData:
     config = next((m for _, _, m in read_messages(bag, [RUN_CONFIG.path])), None)
     if config is None:
         raise ValueError(f"{bag}: no {RUN_CONFIG.path}: the bag does not say how it was produced")
-    resolved = yaml.safe_load(config.scenario)
+    resolved = parse_yaml(config.scenario, f"{bag} ({RUN_CONFIG.path})")
     scenario = validate(Scenario, resolved, f"{bag} ({RUN_CONFIG.path})")
     tables = tables if tables is not None else load_tables(scenario.electromagnetics)
     vehicle = build_vehicle(scenario, tables)

@@ -10,7 +10,6 @@ import os
 import time
 from pathlib import Path
 
-import yaml
 from tqdm import tqdm
 
 from pmeds_ros.analysis.intervals import case_means
@@ -22,7 +21,7 @@ from pmeds_ros.bagio import read_messages
 from pmeds_ros.cluster import add_cluster_arguments, study_client
 from pmeds_ros.commands.argument_types import output_folder
 from pmeds_ros.commands.scenario_args import split_first
-from pmeds_ros.config import CONFIG_DIR, validate
+from pmeds_ros.config import CONFIG_DIR, parse_yaml, validate
 from pmeds_ros.interface.exit_codes import ExitCode
 from pmeds_ros.interface.topics import RUN_CONFIG
 from pmeds_ros.physics.scenario import Scenario
@@ -100,7 +99,8 @@ def execute(args: argparse.Namespace) -> int:
     written += write_tables(rows, out / "runs", f"Sweep {spec.name}: final metrics of every run and point")
     written += all_figures(means, out)
     config = next(m for _, _, m in read_messages(bag_dir / runs[0].name, [RUN_CONFIG.path]))
-    recorded = validate(Scenario, yaml.safe_load(config.scenario), f"{bag_dir / runs[0].name} ({RUN_CONFIG.path})")
+    source = f"{bag_dir / runs[0].name} ({RUN_CONFIG.path})"
+    recorded = validate(Scenario, parse_yaml(config.scenario, source), source)
     report = write_report(out / "report.md", spec, recorded, means, written[6:], wall, ran, skipped, rows)
     print(
         f"{ran} runs made on {len(hosts)} host(s) {', '.join(hosts)}, {skipped} complete from before, {wall:.0f} s wall"
