@@ -12,6 +12,7 @@ from __future__ import annotations
 import argparse
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from rosbags.rosbag2 import Reader, ReaderError
 
@@ -20,12 +21,19 @@ from pmeds_ros.errors import CommandFailedError, UsageError
 from pmeds_ros.interface.exit_codes import ExitCode
 from pmeds_ros.interface.topics import RUN_CONFIG
 
+if TYPE_CHECKING:
+    from rclpy.publisher import Publisher
+
+    from pmeds_ros.nodes.client import Client
+
 HELP = "republish a bag's topics with /clock, paced on its simulated time (like ros2 bag play)"
 DESCRIPTION = (
     "Republish every recorded topic of a bag (or --topics), with the original serialised "
     "messages, stamps and order, paced at --rate x real time on the recorded simulated time, so that external "
-    "tools and controllers can run again against recorded data."
+    "tools and controllers can run again against recorded data. It first waits for the subscribers "
+    "that join (see --settle), so a viewer that subscribes as the topics appear misses nothing."
 )
+SETTLE = 2.0  # s: pmeds-ros view polls the graph every 0.5 s; discovery under load takes longer
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -49,11 +57,52 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--wait-for-subscribers",
         type=int,
-        default=0,
+        default=None,
         metavar="N",
-        help="before publishing, wait until every topic has N subscribers (default: %(default)s)",
+        help="before publishing, wait until every topic has N subscribers (default: until every subscriber "
+        "that has appeared is matched and none has appeared for --settle s)",
+    )
+    parser.add_argument(
+        "--settle",
+        type=non_negative,
+        default=SETTLE,
+        help="s without a new subscriber before publishing, without --wait-for-subscribers (default: %(default)s)",
     )
     parser.add_argument("--timeout", type=float, default=30.0, help="s to wait for subscribers (default: %(default)s)")
+
+
+def wait_for_subscribers(
+    client: Client, pubs: dict[str, Publisher], minimum: int | None, settle: float, timeout: float
+) -> None:
+    """Wait until every publisher has `minimum` matched subscribers (CommandFailedError after
+    `timeout` s); without `minimum`, until every subscriber the graph shows on each topic is
+    matched and no new one has appeared for `settle` s. A tool that subscribes to the topics
+    it sees appear (`pmeds-ros view`, a Foxglove bridge) does so only after these publishers
+    are advertised: publishing at once lost its first messages. After `timeout` s with a
+    subscriber still unmatched (an incompatible QoS), a line says so and publishing starts."""
+    start = time.monotonic()
+    seen: dict[str, tuple[int, int]] = {}
+    still_since = start
+    while True:
+        now = time.monotonic()
+        counts = {t: (p.get_subscription_count(), client.node.count_subscribers(t)) for t, p in pubs.items()}
+        if counts != seen:
+            seen, still_since = counts, now
+        if minimum is not None:
+            short = [t for t, (matched, _) in counts.items() if matched < minimum]
+            if not short:
+                return
+            if now - start > timeout:
+                raise CommandFailedError(f"no {minimum} subscribers on {', '.join(short)}")
+        else:
+            unmatched = [t for t, (matched, known) in counts.items() if matched < known]
+            if not unmatched and now - still_since >= settle:
+                return
+            if now - start > timeout:
+                names = ", ".join(unmatched)
+                print(f"pmeds-ros play: publishing with subscribers of {names} not matched after {timeout:g} s")
+                return
+        client.spin_once(0.05)
 
 
 def execute(args: argparse.Namespace) -> int:
@@ -75,12 +124,7 @@ def execute(args: argparse.Namespace) -> int:
                     raise UsageError(f"{args.bag} has no topic {', '.join(sorted(missing))}")
                 # the table's QoS (data topics' for the others), the recorded type
                 pubs = {c.topic: client.advertise(c.topic, type_name=c.msgtype) for c in conns}
-                deadline = time.monotonic() + args.timeout
-                while any(p.get_subscription_count() < args.wait_for_subscribers for p in pubs.values()):
-                    if time.monotonic() > deadline:
-                        short = [t for t, p in pubs.items() if p.get_subscription_count() < args.wait_for_subscribers]
-                        raise CommandFailedError(f"no {args.wait_for_subscribers} subscribers on {', '.join(short)}")
-                    client.spin_once(0.05)
+                wait_for_subscribers(client, pubs, args.wait_for_subscribers, args.settle, args.timeout)
                 start_wall, first = time.perf_counter(), None
                 for conn, t, raw in reader.messages(connections=conns):
                     if conn.topic != RUN_CONFIG.path:  # log time 0: a run's configuration comes first

@@ -75,6 +75,8 @@ class RigNode(Node):
     def __init__(self, name: str, *, use_sim_time: bool = False) -> None:
         overrides = [Parameter("use_sim_time", value=True)] if use_sim_time else []
         super().__init__(name, namespace=NAMESPACE, parameter_overrides=overrides)
+        self.doubles: set[str] = set()  # floating-point parameters: an integer value is taken as its float
+        self.add_pre_set_parameters_callback(self.integers_as_doubles)
         self.data: list[Subscription] = []
         self.scenario_path = str(self.parameter("scenario", "", "the resolved scenario YAML this node runs"))
         self.expected_subscribers = int(
@@ -118,8 +120,15 @@ class RigNode(Node):
     ) -> Any:
         """Declare a parameter and return its value; UsageError for a start-up value of the
         wrong type or outside the range (`lo`..`hi`, inclusive), which is checked here too
-        for values that bypass the descriptor's range."""
+        for values that bypass the descriptor's range. A floating-point parameter takes an
+        integer too, as its float, at start-up and when set (`ros2 param set NODE rate 2`
+        and `-p rate:=2` send an INTEGER: the CLI types a value by its YAML spelling)."""
         descriptor = ParameterDescriptor(description=description, read_only=read_only)
+        if isinstance(default, float):
+            self.doubles.add(name)
+            override = self._parameter_overrides.get(name)
+            if override is not None and override.type_ == Parameter.Type.INTEGER:
+                self._parameter_overrides[name] = Parameter(name, Parameter.Type.DOUBLE, float(override.value))
         if lo is not None and hi is not None:
             if isinstance(default, int) and not isinstance(default, bool):
                 descriptor.integer_range = [IntegerRange(from_value=int(lo), to_value=int(hi), step=1)]
@@ -132,6 +141,16 @@ class RigNode(Node):
         if (lo is not None and value < lo) or (hi is not None and value > hi):
             raise UsageError(f"{self.get_name()}: parameter {name} must be in [{lo}, {hi}], got {value}")
         return value
+
+    def integers_as_doubles(self, parameters: list[Parameter]) -> list[Parameter]:
+        """rclpy's pre-set callback: an INTEGER value for a floating-point parameter becomes
+        the DOUBLE of the same value, before the type and range checks."""
+        return [
+            Parameter(p.name, Parameter.Type.DOUBLE, float(p.value))
+            if p.name in self.doubles and p.type_ == Parameter.Type.INTEGER
+            else p
+            for p in parameters
+        ]
 
     def advertise(self, topic: Topic) -> Publisher:
         """A publisher of `topic` with the table's type and QoS."""

@@ -61,6 +61,8 @@ from pmeds_ros.physics.electromagnetics.magnet_forces import ForceSample
 from pmeds_ros.physics.simulation.block_step import build_rig, kinematics, step_block
 from pmeds_ros.physics.track.irregularity import UnitExcitation
 
+ACK_WAIT = 20.0  # s the finished node waits for its subscribers' acknowledgements
+
 
 class DynamicsNode(RigNode):
     def __init__(self) -> None:
@@ -84,6 +86,7 @@ class DynamicsNode(RigNode):
             )
         )
         self.started = False
+        self.done_at: float | None = None  # monotonic s at the run's last block
         self.pace_step, self.pace_wall = 0, time.perf_counter()  # pacing counts from here (rate changes)
         self.add_on_set_parameters_callback(self.on_set_parameters)
         self.run_name = str(self.parameter("run_name", "run", "the run's name, in run_config"))
@@ -130,14 +133,22 @@ class DynamicsNode(RigNode):
 
     # ---- process ----------------------------------------------------------------------
     def finished(self) -> bool:
-        return self.lockstep.done
+        """Done once the last block is out and every subscriber has acknowledged every
+        message (the recorder has it all), or ACK_WAIT s after the last block. The fast loop
+        goes on serving the parameter services meanwhile: a request that came in while the
+        node waited in `on_exit` was never answered, and `ros2 param set` waits for ever."""
+        if not self.lockstep.done:
+            return False
+        if self.done_at is None:
+            self.done_at = time.monotonic()
+        now = rclpy.duration.Duration()
+        acked = all(
+            pub.wait_for_all_acked(now) for pub in (self.pub_state, self.pub_status, self.pub_clock, self.pub_kin)
+        )
+        return acked or time.monotonic() - self.done_at > ACK_WAIT
 
     def on_exit(self, interrupted: bool) -> int:
-        if interrupted:
-            return int(ExitCode.INTERRUPTED)
-        for pub in (self.pub_state, self.pub_status, self.pub_clock, self.pub_kin):
-            pub.wait_for_all_acked(rclpy.duration.Duration(seconds=5.0))  # the recorder has it all
-        return self.exit_code
+        return int(ExitCode.INTERRUPTED) if interrupted else self.exit_code
 
     def on_error(self, error: RigError) -> None:
         """A fatal log line and the FAILED run status with the error's message (`run_node`

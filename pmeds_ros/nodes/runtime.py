@@ -12,7 +12,13 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import rclpy
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import (
+    ConditionReachedException,
+    ExternalShutdownException,
+    ShutdownException,
+    SingleThreadedExecutor,
+    TimeoutException,
+)
 from rclpy.impl.implementation_singleton import rclpy_implementation
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerGuardCondition
@@ -31,9 +37,9 @@ class FastLoop:
     rclpy's executors rebuild their wait set in Python on every callback, which costs a few
     hundred microseconds per message; the lockstep exchanges several messages per block.
     This loop waits on the data subscriptions (and SIGINT) directly and takes their
-    messages, the way rclpy's own `wait_for_message` does, and gives the node's executor a
-    turn at least every `service_period` s for everything else (parameter services,
-    timers). Callbacks are the subscriptions' own, whichever path takes the message.
+    messages, the way rclpy's own `wait_for_message` does, and at least every
+    `service_period` s lets the node's executor handle everything it has ready (parameter
+    services, timers). Callbacks are the subscriptions' own, whichever path takes the message.
     """
 
     def __init__(self, node: Node, subscriptions: Sequence[Subscription], service_period: float = 0.05):
@@ -50,7 +56,7 @@ class FastLoop:
         """Wait up to `timeout` s for data and handle it; False once SIGINT arrived."""
         now = time.monotonic()
         if now - self.last_service >= self.service_period:
-            self.executor.spin_once(timeout_sec=0.0)
+            self.serve()
             self.last_service = now
         ws = self.wait_set
         ws.clear_entities()
@@ -68,6 +74,21 @@ class FastLoop:
                 if taken is not None:
                     sub.callback(taken[0])
         return True
+
+    def serve(self) -> None:
+        """Handle every callback the node's executor finds ready, each once (a parameter
+        request waits for one service period at most, whatever else is ready: one callback
+        per period, as `spin_once` gives, left a request behind the data subscriptions and
+        timers that are ready at every turn of a run at full speed)."""
+        while True:
+            try:
+                handler, _, _ = self.executor.wait_for_ready_callbacks(timeout_sec=0.0)
+            except (TimeoutException, ShutdownException, ConditionReachedException):
+                return  # all that one wait found is handled
+            handler()
+            error = handler.exception()
+            if error is not None:
+                raise error
 
     def destroy(self) -> None:
         self.guard.destroy()
