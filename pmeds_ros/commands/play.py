@@ -76,18 +76,19 @@ def wait_for_subscribers(
 ) -> None:
     """Wait until every publisher has `minimum` matched subscribers (CommandFailedError after
     `timeout` s); without `minimum`, until every subscriber the graph shows on each topic is
-    matched and no new one has appeared for `settle` s. A tool that subscribes to the topics
-    it sees appear (`pmeds-ros view`, a Foxglove bridge) does so only after these publishers
-    are advertised: publishing at once lost its first messages. After `timeout` s with a
-    subscriber still unmatched (an incompatible QoS), a line says so and publishing starts."""
+    matched and neither a new subscriber nor a new node has appeared for `settle` s.
+    Publishing at once lost the first messages of a subscriber whose participant this one
+    had not discovered yet (`pmeds-ros view` beside it). After `timeout` s with a subscriber
+    still unmatched (an incompatible QoS), a line says so and publishing starts."""
     start = time.monotonic()
-    seen: dict[str, tuple[int, int]] = {}
+    seen: tuple[dict[str, tuple[int, int]], list[tuple[str, str]]] | None = None
     still_since = start
     while True:
         now = time.monotonic()
         counts = {t: (p.get_subscription_count(), client.node.count_subscribers(t)) for t, p in pubs.items()}
-        if counts != seen:
-            seen, still_since = counts, now
+        graph = (counts, sorted(client.node.get_node_names_and_namespaces()))
+        if graph != seen:
+            seen, still_since = graph, now
         if minimum is not None:
             short = [t for t, (matched, _) in counts.items() if matched < minimum]
             if not short:

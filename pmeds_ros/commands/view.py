@@ -1,13 +1,13 @@
 """`pmeds-ros view`: a running rig (or `pmeds-ros play`) in the Foxglove app, without a ROS
 installation.
 
-An rclpy node in the run's domain subscribes to every topic of the rig as it appears and
-forwards each message's CDR bytes, unchanged, to a Foxglove WebSocket server
-(`interface.foxglove_server`) on a channel with the topic's name, its ROS 2 type and the
-type's definition (ros2msg), so the Foxglove app decodes them itself. Log times are
-simulated time (the header stamp, or the last /clock for run_config). The latched topics
-(run_config, ride_metrics) are latched here too: a client that subscribes late gets what a
-late ROS subscriber would. It also sends the `car` frame: world ->
+An rclpy node in the run's domain subscribes to every topic of the rig's table at start
+(and to the other /pmeds topics as they appear) and forwards each message's CDR bytes,
+unchanged, to a Foxglove WebSocket server (`interface.foxglove_server`) on a channel with
+the topic's name, its ROS 2 type and the type's definition (ros2msg), so the Foxglove app
+decodes them itself. Log times are simulated time (the header stamp, or the last /clock for
+run_config). The latched topics (run_config, ride_metrics) are latched here too: a client
+that subscribes late gets what a late ROS subscriber would. It also sends the `car` frame: world ->
 car, x = speed * t, as a foxglove.FrameTransform on <namespace>/car_frame, which the layout's
 3-D panel follows. Localhost only unless --host says otherwise.
 """
@@ -22,7 +22,7 @@ from pathlib import Path
 from typing import Any
 
 from pmeds_ros.interface.foxglove_layout import CAR_FRAME, LAYOUT_FILE
-from pmeds_ros.interface.topics import BY_PATH, CLOCK, FRAME, NAMESPACE, RUN_CONFIG
+from pmeds_ros.interface.topics import BY_PATH, CLOCK, FRAME, NAMESPACE, RUN_CONFIG, TOPICS
 
 HELP = "show a running rig in the Foxglove app: a Foxglove WebSocket bridge on localhost"
 DESCRIPTION = (
@@ -122,9 +122,12 @@ def execute(args: argparse.Namespace) -> int:
 
     try:
         with graph_client(f"pmeds_view_{os.getpid()}", args.domain_id) as client:
+            for t in TOPICS:  # the table's topics at once: a publisher that starts later (play) is matched
+                if t.path.startswith(NAMESPACE + "/") or t.path == CLOCK.path:  # before its first message
+                    bridge(client, t.path, t.type)
             last = 0.0
             while client.ok():
-                if time.monotonic() - last > 0.5:  # topics appear as the run's nodes start
+                if time.monotonic() - last > 0.5:  # other topics (the measuring points') as they appear
                     last = time.monotonic()
                     for topic, types in client.node.get_topic_names_and_types():
                         mine = topic.startswith(NAMESPACE + "/") or topic == CLOCK.path

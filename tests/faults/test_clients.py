@@ -82,6 +82,34 @@ def test_the_documented_ros2_param_commands_work_as_the_cli_sends_them(tmp_path:
     assert run.returncode == 0, out + err
 
 
+START_UP = """
+import sys, rclpy
+from rcl_interfaces.msg import Parameter
+from rclpy.parameter import get_parameter_value
+from pmeds_ros.nodes.base import RigNode
+rclpy.init(args=["--ros-args", "-p", "gain:=2"])
+node = RigNode("probe")
+print(repr(node.parameter("gain", 1.0, "a floating-point parameter", read_only=False, lo=0.0, hi=10.0)))
+p = Parameter(); p.name = "gain"; p.value = get_parameter_value(string_value="7")  # what the service receives
+print(node.set_parameters_atomically([rclpy.parameter.Parameter.from_parameter_msg(p)]).successful)
+print(repr(node.get_parameter("gain").value))
+p.value = get_parameter_value(string_value="70")  # beyond the range: refused, as a DOUBLE would be
+print(node.set_parameters_atomically([rclpy.parameter.Parameter.from_parameter_msg(p)]).successful)
+"""
+
+
+def test_a_floating_point_parameter_takes_an_integer_at_start_up_and_when_set() -> None:
+    """`-p gain:=2` and a set of `7` (INTEGER, as the CLI spells them) give 2.0 and 7.0; the
+    range still holds for an integer."""
+    with domain_lock(None) as domain:
+        env = {**os.environ, "ROS_DOMAIN_ID": str(domain)}
+        result = subprocess.run(
+            [sys.executable, "-c", START_UP], capture_output=True, text=True, env=env, timeout=60, check=False
+        )
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.split() == ["2.0", "True", "7.0", "False"], result.stdout
+
+
 PROBE = """
 import json, sys, time
 import rclpy
