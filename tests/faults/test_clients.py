@@ -133,8 +133,10 @@ for i in range(n):  # each call from a participant of its own, as each `ros2 par
         gone = not client.services_are_ready()
         if gone:
             break  # the node exited with the request in flight: no node can answer that
-    answered = future.done() and future.result().results[0].successful
-    print(json.dumps({"latency": time.monotonic() - start, "answered": answered, "gone": gone}), flush=True)
+    answered = future.done()
+    successful = answered and future.result().results[0].successful
+    report = {"latency": time.monotonic() - start, "answered": answered, "successful": successful, "gone": gone}
+    print(json.dumps(report), flush=True)
     node.destroy_node(); context.try_shutdown()
 """
 
@@ -172,6 +174,7 @@ def test_parameter_calls_are_answered_at_full_speed_under_load(tmp_path: Path) -
     unanswered = [c for c in calls if not c["answered"] and not c["gone"]]
     assert not unanswered, unanswered  # waited for 30 s with the node there
     assert len(latencies) >= len(calls) - 1  # at most the one in flight as the node exited
+    assert all(c["successful"] for c in calls if c["answered"]), calls
     assert latencies[-1] < 10.0  # generous: measured below 0.4 s
 
 
