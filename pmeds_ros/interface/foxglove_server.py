@@ -35,6 +35,7 @@ from dataclasses import dataclass, field
 from http import HTTPStatus
 from typing import Any
 
+from websockets.exceptions import ConnectionClosed
 from websockets.http11 import Request, Response
 from websockets.sync.server import Server, ServerConnection, serve
 
@@ -186,8 +187,8 @@ class FoxgloveServer:
             for frame in connection:
                 if isinstance(frame, str):
                     self.request(client, json.loads(frame))
-        except (ValueError, KeyError, TypeError):
-            pass  # a malformed request ends the client's session
+        except (ValueError, KeyError, TypeError, ConnectionClosed):
+            pass  # a malformed request, or a connection lost, ends the client's session
         finally:
             with self.lock:
                 self.clients.remove(client)

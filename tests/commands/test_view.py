@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import json
 import struct
+import threading
 import time
 from collections import defaultdict
 from pathlib import Path
@@ -17,6 +18,7 @@ from websockets.sync.client import connect
 
 from pmeds_ros.bagio import typestore
 from pmeds_ros.interface.foxglove_layout import LAYOUT_FILE, rig_layout
+from pmeds_ros.interface.foxglove_server import FoxgloveServer
 from pmeds_ros.interface.topics import BY_PATH, MARKERS, VEHICLE_STATE
 from tests.conftest import popen_cli, start_run, stop
 
@@ -29,6 +31,57 @@ def test_the_layout_file_is_the_layouts_and_names_the_rigs_topics() -> None:
     for topic in ("/pmeds/markers", "/pmeds/accel/body_centre", "/pmeds/magnet_forces", "/pmeds/ride_metrics"):
         assert f'"{topic}' in text
     assert set(json.loads(text)) == {"version", "content"}
+
+
+def test_the_server_serves_a_subscription_sent_at_once_and_keeps_the_latched_messages() -> None:
+    """FoxgloveServer alone: 200 channels made while a client subscribes to each the moment
+    it is advertised (every subscription served, no status), and a latched channel's last
+    `keep` messages sent to a client that subscribes after they were logged."""
+    server = FoxgloveServer("test", "127.0.0.1", 0)
+    try:
+        latched = server.add_channel(
+            "/latched", encoding="json", schema_name="L", schema="", schema_encoding="", keep=2
+        )
+        for i in range(3):
+            server.log(latched, b"%d" % i, i)
+
+        def make() -> None:
+            ids = [
+                server.add_channel(f"/t{i}", encoding="json", schema_name="T", schema=b"\0", schema_encoding="protobuf")
+                for i in range(200)
+            ]
+            for k in range(50):
+                for channel in ids:
+                    server.log(channel, b"x", k)
+                time.sleep(0.01)
+
+        topic_of: dict[int, str] = {}
+        got: dict[str, list[tuple[int, bytes]]] = defaultdict(list)
+        statuses = []
+        with connect(f"ws://127.0.0.1:{server.port}", subprotocols=["foxglove.websocket.v1"], open_timeout=30) as ws:
+            assert json.loads(ws.recv(timeout=30))["op"] == "serverInfo"
+            maker = threading.Thread(target=make)
+            maker.start()
+            deadline = time.monotonic() + 60
+            while len(got) < 201 and time.monotonic() < deadline:
+                frame = ws.recv(timeout=30)
+                if isinstance(frame, bytes):
+                    _, sid, t = struct.unpack_from("<BIQ", frame)
+                    got[topic_of[sid]].append((t, bytes(frame[13:])))
+                    continue
+                message = json.loads(frame)
+                if message["op"] == "status":
+                    statuses.append(message)
+                for c in message.get("channels", []):
+                    topic_of[len(topic_of) + 1] = c["topic"]
+                    subscription = {"id": len(topic_of), "channelId": c["id"]}
+                    ws.send(json.dumps({"op": "subscribe", "subscriptions": [subscription]}))
+            maker.join()
+        assert not statuses, statuses
+        assert len(got) == 201, len(got)
+        assert got["/latched"] == [(1, b"1"), (2, b"2")]
+    finally:
+        server.stop()
 
 
 @pytest.mark.graph
