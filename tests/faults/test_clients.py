@@ -11,6 +11,7 @@ import json
 import os
 import re
 import shutil
+import signal
 import struct
 import subprocess
 import sys
@@ -141,20 +142,44 @@ for i in range(n):  # each call from a participant of its own, as each `ros2 par
 """
 
 
+STUCK = """
+import sys, rclpy
+from rclpy.node import Node
+from pmeds_ros.interface.topics import BY_PATH
+from pmeds_ros.nodes.base import message_class, qos_profile
+rclpy.init(); node = Node("stuck_subscriber"); seen = []
+for path in sys.argv[1:]:
+    t = BY_PATH[path]
+    node.create_subscription(message_class(t.type), path, lambda m: seen.append(1), qos_profile(t.qos), raw=True)
+while not seen:
+    rclpy.spin_once(node, timeout_sec=0.1)
+print("receiving", flush=True)
+while True:
+    rclpy.spin_once(node, timeout_sec=0.1)
+"""
+
+
 @pytest.mark.graph
 def test_parameter_calls_are_answered_at_full_speed_under_load(tmp_path: Path) -> None:
-    """A full-speed car run with a busy process beside it: `rate 0` set again and again,
-    each call from a new participant (as the CLI makes them), until the dynamics exits. Every
-    call is answered (a finished node that waited for its subscribers' acknowledgements no
-    longer served its parameter services, and `ros2 param set` waited for ever), within a
-    generous bound; the report prints the latencies (see docs/benchmarks.md)."""
+    """A full-speed car run with a busy process beside it and a subscriber of the dynamics'
+    topics that is stopped (SIGSTOP) mid-run, so that the finished dynamics waits for its
+    acknowledgements (20 s) before it exits. `rate 0` is set again and again, each call from
+    a new participant (as the CLI makes them), until the dynamics exits: every call is
+    answered, also those made after the last block (the node used to wait there without
+    serving its parameter services, and `ros2 param set` waits for ever), within a generous
+    bound; the report prints the latencies (see docs/benchmarks.md)."""
     busy = subprocess.Popen([sys.executable, "-c", "while True: pass"])
+    stuck = None
     try:
         run, domain = start_run(
-            str(CONFIG_DIR / "vehicle.yaml"), "run.duration=30", "--bag-dir", str(tmp_path), "--name", "busy"
+            str(CONFIG_DIR / "vehicle.yaml"), "run.duration=20", "--bag-dir", str(tmp_path), "--name", "busy"
         )
         env = {**os.environ, "ROS_DOMAIN_ID": str(domain)}
-        args = [f"{NAMESPACE}/dynamics", "rate", "0", "1000", "30"]
+        topics = ["/pmeds/vehicle_state", "/pmeds/run_status", "/clock", "/pmeds/unit_kinematics"]
+        stuck = subprocess.Popen([sys.executable, "-c", STUCK, *topics], stdout=subprocess.PIPE, text=True, env=env)
+        assert stuck.stdout is not None and stuck.stdout.readline().strip() == "receiving"
+        stuck.send_signal(signal.SIGSTOP)  # matched, never acknowledging again
+        args = [f"{NAMESPACE}/dynamics", "rate", "0", "1000", "60"]
         probe = subprocess.run(
             [sys.executable, "-c", PROBE, *args], capture_output=True, text=True, env=env, timeout=900, check=False
         )
@@ -162,20 +187,24 @@ def test_parameter_calls_are_answered_at_full_speed_under_load(tmp_path: Path) -
     finally:
         busy.kill()
         busy.wait()
+        if stuck is not None:
+            stuck.kill()
+            stuck.wait()
     assert probe.returncode == 0, probe.stderr
     assert run.returncode == 0, out + err
     calls = [json.loads(line) for line in probe.stdout.splitlines()]
     latencies = sorted(c["latency"] for c in calls if c["answered"])
+    lost = [round(c["latency"], 2) for c in calls if not c["answered"]]
     print(
         f"\n{len(calls)} parameter calls during a full-speed car run beside a busy process: {len(latencies)} answered, "
-        f"median {latencies[len(latencies) // 2]:.3f} s, max {latencies[-1]:.3f} s"
+        f"median {latencies[len(latencies) // 2]:.3f} s, max {latencies[-1]:.3f} s; unanswered as the node exited "
+        f"after {lost} s"
     )
-    assert len(calls) >= 10, calls  # the run lasted long enough to be probed
-    unanswered = [c for c in calls if not c["answered"] and not c["gone"]]
-    assert not unanswered, unanswered  # waited for 30 s with the node there
-    assert len(latencies) >= len(calls) - 1  # at most the one in flight as the node exited
+    assert len(calls) >= 20, calls  # the run and its end lasted long enough to be probed
     assert all(c["successful"] for c in calls if c["answered"]), calls
-    assert latencies[-1] < 10.0  # generous: measured below 0.4 s
+    assert latencies[-1] < 10.0  # generous: measured below 0.5 s
+    # at most the one in flight as the node exited; before, every call of its last 20 s waited unanswered
+    assert len(lost) <= 1 and all(t < 10.0 for t in lost), lost
 
 
 # ---- pmeds-ros view with the official client's habits ----------------------------------------------
