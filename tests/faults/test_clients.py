@@ -163,16 +163,17 @@ while True:
 def test_parameter_calls_are_answered_at_full_speed_under_load(tmp_path: Path) -> None:
     """A full-speed car run with a busy process beside it and a subscriber of the dynamics'
     topics that is stopped (SIGSTOP) mid-run, so that the finished dynamics waits for its
-    acknowledgements (20 s) before it exits. `rate 0` is set again and again, each call from
-    a new participant (as the CLI makes them), until the dynamics exits: every call is
-    answered, also those made after the last block (the node used to wait there without
-    serving its parameter services, and `ros2 param set` waits for ever), within a generous
-    bound; the report prints the latencies (see docs/benchmarks.md)."""
+    acknowledgements before it exits (until the stopped participant's lease, 20 s, runs
+    out). `rate 0` is set again and again, each call from a new participant (as the CLI
+    makes them), until the dynamics exits: every call is answered, also those made after the
+    last block (the node used to wait there without serving its parameter services, and
+    `ros2 param set` waits for ever), within a generous bound; the report prints the
+    latencies (see docs/benchmarks.md)."""
     busy = subprocess.Popen([sys.executable, "-c", "while True: pass"])
     stuck = None
     try:
         run, domain = start_run(
-            str(CONFIG_DIR / "vehicle.yaml"), "run.duration=20", "--bag-dir", str(tmp_path), "--name", "busy"
+            str(CONFIG_DIR / "vehicle.yaml"), "run.duration=12", "--bag-dir", str(tmp_path), "--name", "busy"
         )
         env = {**os.environ, "ROS_DOMAIN_ID": str(domain)}
         topics = ["/pmeds/vehicle_state", "/pmeds/run_status", "/clock", "/pmeds/unit_kinematics"]
@@ -192,7 +193,8 @@ def test_parameter_calls_are_answered_at_full_speed_under_load(tmp_path: Path) -
             stuck.wait()
     assert probe.returncode == 0, probe.stderr
     assert run.returncode == 0, out + err
-    calls = [json.loads(line) for line in probe.stdout.splitlines()]
+    calls = [json.loads(line) for line in probe.stdout.splitlines() if line.startswith("{")]
+    assert calls, probe.stdout + probe.stderr
     latencies = sorted(c["latency"] for c in calls if c["answered"])
     lost = [round(c["latency"], 2) for c in calls if not c["answered"]]
     print(
@@ -200,11 +202,12 @@ def test_parameter_calls_are_answered_at_full_speed_under_load(tmp_path: Path) -
         f"median {latencies[len(latencies) // 2]:.3f} s, max {latencies[-1]:.3f} s; unanswered as the node exited "
         f"after {lost} s"
     )
-    assert len(calls) >= 20, calls  # the run and its end lasted long enough to be probed
+    assert len(calls) >= 10, probe.stdout  # the run and its end lasted long enough to be probed
     assert all(c["successful"] for c in calls if c["answered"]), calls
     assert latencies[-1] < 10.0  # generous: measured below 0.5 s
-    # at most the one in flight as the node exited; before, every call of its last 20 s waited unanswered
-    assert len(lost) <= 1 and all(t < 10.0 for t in lost), lost
+    # at most the one in flight as the node exited; before, the first call after the last block waited
+    # unanswered until the node exited, seconds later
+    assert len(lost) <= 1 and all(t < 3.0 for t in lost), lost
 
 
 # ---- pmeds-ros view with the official client's habits ----------------------------------------------
