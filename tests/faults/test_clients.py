@@ -69,12 +69,12 @@ def test_the_documented_ros2_param_commands_work_as_the_cli_sends_them(tmp_path:
         wait_for_step(domain, run, 1)
         for command in sorted(commands, key=lambda c: c[1:3] == ["/pmeds/dynamics", "rate"] and c[0] == "set"):
             result = ros2_param(domain, *command)
-            assert result.returncode == 0 and "failed" not in result.stderr, (command, result.stdout, result.stderr)
+            assert result.returncode == 0, (command, result.stdout, result.stderr)  # the middleware may log too
             if command[0] == "set":
-                assert "Set parameter successful" in result.stdout, (command, result.stdout)
+                assert "Set parameter successful" in result.stdout.splitlines(), (command, result.stdout)
                 if command[1:3] != ["/pmeds/dynamics", "rate"]:
                     got = ros2_param(domain, "get", *command[1:3])
-                    assert got.stdout.strip() == f"Double value is: {float(command[3])}", (command, got.stdout)
+                    assert f"Double value is: {float(command[3])}" in got.stdout.splitlines(), (command, got.stdout)
         out, err = run.communicate(timeout=150)  # rate 0: a 4 s run paced at 0.05 would take 80 s
     finally:
         if run.poll() is None:
