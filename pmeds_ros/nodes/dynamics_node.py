@@ -141,9 +141,9 @@ class DynamicsNode(RigNode):
             return False
         if self.done_at is None:
             self.done_at = time.monotonic()
-        now = rclpy.duration.Duration()
+        at_once = rclpy.duration.Duration()
         acked = all(
-            pub.wait_for_all_acked(now) for pub in (self.pub_state, self.pub_status, self.pub_clock, self.pub_kin)
+            pub.wait_for_all_acked(at_once) for pub in (self.pub_state, self.pub_status, self.pub_clock, self.pub_kin)
         )
         return acked or time.monotonic() - self.done_at > ACK_WAIT
 
