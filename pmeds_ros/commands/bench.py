@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from pmeds_ros.bagio import read_messages
-from pmeds_ros.benchmarks import endurance, long_runs
+from pmeds_ros.benchmarks import endurance, long_runs, teardown
 from pmeds_ros.benchmarks.goals import Direction, Figure, Goal, goal_lines
 from pmeds_ros.commands.argument_types import positive_seconds
 from pmeds_ros.config import (
@@ -38,7 +38,7 @@ from pmeds_ros.physics.electromagnetics.levitation import track_forces
 from pmeds_ros.physics.scenario import Scenario
 from pmeds_ros.physics.simulation.monolithic import prepare, simulate_metrics
 
-HELP = "benchmark the force tables, the node graph, the full car or long runs and print the figures"
+HELP = "benchmark the force tables, the node graph, the full car, long runs or the teardown and print the figures"
 DESCRIPTION = (
     "Print measured speed figures. `forces`: time per call of the tabulated forces for 48 units, "
     "against the direct Fourier model, with the table's error. `graph`: the single-unit rig's graph against a "
@@ -56,6 +56,8 @@ DESCRIPTION = (
     "on the disk (checked before each run, from the previous run's MB per simulated second). MB = 10^6 bytes. "
     "`endurance`: runs of any length, monolithic (which gives the graph's numbers): every sweep case and both default "
     "scenarios for --duration s; exit status 1 if any run was ended by a gap event (touchdown, lift-off). "
+    "`teardown`: --runs runs of the full car at real time whose orchestrator is SIGKILLed while stepping; the seconds "
+    f"each node took to exit after it; goal: every node gone within {teardown.TEARDOWN_LIMIT:g} s. "
     "Each benchmark ends with its goals, each PASS, FAIL or n/a."
 )
 
@@ -152,13 +154,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "what",
         nargs="?",
         default="forces",
-        choices=["forces", "graph", "car", "long", "endurance"],
+        choices=["forces", "graph", "car", "long", "endurance", "teardown"],
         help="forces: the force tables; graph: the node graph on the single-unit rig against a bare "
         "4-process ping-pong chain with the same messages, in the same run; car: the full car at 1 kHz "
         "physics and 110 m/s, monolithic runner and node graph with recording; long: the full car through "
         "the graph at each of --durations, memory, time and bag size per simulated second; endurance: the default "
         "scenarios at 50, 80 and 110 m/s and every case of --sweep, monolithic, for --duration s each (default 600), "
-        "each finished or ended by the gap event it names, with its gap extremes (default: %(default)s)",
+        "each finished or ended by the gap event it names, with its gap extremes; teardown: the seconds each node "
+        "takes to exit after its orchestrator is SIGKILLed (default: %(default)s)",
     )
     parser.add_argument(
         "--duration",
@@ -172,7 +175,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default=CONFIG_DIR / "sweep.yaml",
         help="endurance: the sweep whose cases run (default: %(default)s)",
     )
-    parser.add_argument("--runs", type=int, default=2, help="graph, car: (pairs of) runs (default: %(default)s)")
+    parser.add_argument(
+        "--runs", type=int, default=2, help="graph, car: (pairs of) runs; teardown: runs (default: %(default)s)"
+    )
     parser.add_argument(
         "--durations",
         type=positive_seconds,
@@ -209,6 +214,8 @@ def machine() -> str:
 
 
 def execute(args: argparse.Namespace) -> int:
+    if args.what == "teardown":
+        return teardown.bench_teardown("vehicle", args.runs, machine())
     if args.what == "endurance":
         return endurance.bench_endurance(args.duration or 600.0, args.sweep, machine())
     if args.duration is None:

@@ -10,6 +10,7 @@ import sys
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import NoReturn
 
 import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
@@ -22,7 +23,7 @@ from pmeds_ros.errors import RigError
 from pmeds_ros.interface.exit_codes import ExitCode
 from pmeds_ros.interface.status import PeakRss, peak_rss, report
 from pmeds_ros.nodes.base import RigNode
-from pmeds_ros.nodes.supervision import die_with_parent
+from pmeds_ros.nodes.supervision import PARENT_ENV, die_with_parent
 
 
 class FastLoop:
@@ -99,17 +100,38 @@ def run_node(factory: Callable[[], RigNode], argv: list[str] | None = None) -> i
     and its class's `exit_code` is the status. Last, with everything shut down, it prints
     the process's peak resident memory as a `PeakRss` status line for the orchestrator.
     With the environment variable PMEDS_ROS_PROFILE=DIR the node runs under cProfile and
-    writes DIR/<module>.prof (a development tool: profiling slows the node)."""
+    writes DIR/<module>.prof (a development tool: profiling slows the node).
+    A node process an orchestrator started (PMEDS_ROS_PARENT_PID) then ends at once
+    (`exit_now`) instead of returning."""
     folder = os.environ.get(PROFILE_ENV)
     if folder:
         profiler = cProfile.Profile()
         try:
-            return profiler.runcall(_run_node, factory, argv)
+            code = profiler.runcall(_run_node, factory, argv)
         finally:
             name = Path(sys.argv[0]).stem if sys.argv and sys.argv[0] else "node"
             Path(folder).mkdir(parents=True, exist_ok=True)
             profiler.dump_stats(str(Path(folder) / f"{name}.prof"))
-    return _run_node(factory, argv)
+    else:
+        code = _run_node(factory, argv)
+    if os.environ.get(PARENT_ENV):
+        exit_now(code)
+    return code
+
+
+def exit_now(code: int) -> NoReturn:
+    """End the process with status `code` once its output is flushed, without the
+    interpreter's teardown. By then the node has done all it had to (its bag closed, its
+    DDS participant deleted: `_run_node`), and the teardown is pure cost: freeing every
+    module (numpy, scipy, rclpy: 0.1-0.5 s of CPU per process) and Fast DDS's static
+    destructors (one sleeps 100 ms). With five nodes ending at once on two cores, the
+    niced ones (metrics, recorder) got the CPU last and lingered 2-3 s after their
+    orchestrator died; ended this way each is gone within a few tenths of a second
+    (`pmeds-ros bench teardown`)."""
+    for stream in (sys.stdout, sys.stderr):
+        with contextlib.suppress(OSError, ValueError):
+            stream.flush()
+    os._exit(code)
 
 
 def _run_node(factory: Callable[[], RigNode], argv: list[str] | None) -> int:
@@ -141,6 +163,9 @@ def _run_node(factory: Callable[[], RigNode], argv: list[str] | None) -> int:
                 code = int(node.on_exit(interrupted))
             node.destroy_node()
         rclpy.try_shutdown()
+        # delete the DDS participant now (it tells the others it left and frees its shared
+        # memory), not at the interpreter's teardown, which `exit_now` skips
+        rclpy.utilities.get_default_context().destroy()
     if node is None and interrupted:
         code = int(ExitCode.INTERRUPTED)
     report_peak_rss()

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from pmeds_ros.benchmarks import endurance, long_runs
+from pmeds_ros.benchmarks import endurance, long_runs, teardown
 from pmeds_ros.benchmarks.goals import Direction, Figure, Goal, Verdict, evaluate, goal_lines
 from pmeds_ros.benchmarks.long_runs import ORCHESTRATOR, LongRun
 from pmeds_ros.commands import bench
@@ -143,3 +143,12 @@ def test_bench_forces_car_and_graph_compute_every_figure_their_goals_read() -> N
     graph = bench.graph_figures(runs, bare)
     assert set(graph) == _figures_of(bench.GRAPH_GOALS)
     assert graph["blocks_over_per_step"].value == 9.22 / 1.04  # the median of the ratios of each pair of runs
+
+
+def test_teardown_computes_the_figure_its_goal_reads() -> None:
+    (goal,) = teardown.GOALS
+    quick = teardown.figures([{"metrics": 0.3, "recorder": 0.2}, {"metrics": 0.5, "recorder": 0.1}])
+    assert set(quick) == _figures_of(teardown.GOALS) and quick["slowest_teardown"].value == 0.5
+    assert evaluate(goal, quick).verdict is Verdict.PASS
+    assert evaluate(goal, teardown.figures([{"metrics": 2.4}])).verdict is Verdict.FAIL
+    assert evaluate(goal, teardown.figures([{"metrics": None, "recorder": 0.1}])).verdict is Verdict.FAIL
