@@ -13,7 +13,6 @@ import random
 import signal
 import subprocess
 import sys
-import tempfile
 import threading
 import time
 from collections.abc import Iterator, Sequence
@@ -26,6 +25,7 @@ import yaml
 
 from pmeds_ros import watch
 from pmeds_ros.bagio import final_metrics
+from pmeds_ros.dds_profile import run_profile
 from pmeds_ros.errors import RigError
 from pmeds_ros.interface import status
 from pmeds_ros.interface.nodes import NODES, NodeSpec, RunFacts
@@ -45,6 +45,30 @@ class RunError(RigError):
     """A run that could not start or did not finish; the message says which node and why."""
 
 
+class RunInterrupted(KeyboardInterrupt):
+    """Ctrl-C (or SIGTERM, SIGHUP) during a run, raised once its nodes are stopped; says
+    what is left of it: the bag, or only the node logs if the recorder had not written one."""
+
+    def __init__(self, bag: Path) -> None:
+        super().__init__(interrupted(bag))
+        self.bag = bag
+
+
+def interrupted(bag: Path | None) -> str:
+    """What an interrupted run left, as the run command prints it (`bag` None: the run
+    was interrupted before its bag's place was known)."""
+    if bag is None:
+        return "interrupted before any node started; no bag"
+    if (bag / "metadata.yaml").is_file():
+        return f"interrupted; nodes stopped, the bag holds what was recorded: {bag}"
+    if bag.exists():
+        return f"interrupted; nodes stopped, but the recorder did not close the bag {bag} (no metadata.yaml)"
+    folder = run_files(bag)
+    if folder.exists():
+        return f"interrupted before the recorder wrote a bag; nodes stopped, their logs are in {folder}/"
+    return "interrupted before any node started; no bag"
+
+
 @dataclass(frozen=True)
 class DomainLease:
     domain: int
@@ -58,28 +82,58 @@ def domain_lock(requested: int | None) -> Iterator[int]:
         yield lease.domain
 
 
+# the lock files' folder: fixed and machine-wide, not tempfile.gettempdir(), which follows
+# TMPDIR, so runs with different TMPDIRs would each lock a domain in a folder of their own
+DOMAIN_LOCK_DIR = Path("/tmp")
+
+
+def domain_lock_file(domain: int) -> Path:
+    """The lock file of ROS domain `domain` (`domain_lease`)."""
+    return DOMAIN_LOCK_DIR / f"pmeds-ros-domain-{domain}.lock"
+
+
+def _open_lock_file(path: Path) -> int | None:
+    """A file descriptor of `path` to flock (created, readable by every user, if missing),
+    or None if this user may not open it (another user's file that only they may read: it
+    counts as in use). flock needs no write access, so another user's lock file of the
+    usual mode 0644 is opened read-only and locked as well, which tells whether their run
+    still holds the domain."""
+    with contextlib.suppress(PermissionError):
+        fd = os.open(path, os.O_RDONLY | os.O_CREAT, 0o644)
+        with contextlib.suppress(OSError):
+            os.fchmod(fd, 0o644)  # whatever the umask: other users must be able to open it
+        return fd
+    try:  # the O_CREAT may be refused on another user's file (fs.protected_regular)
+        return os.open(path, os.O_RDONLY)
+    except PermissionError:
+        return None
+
+
 @contextlib.contextmanager
 def domain_lease(requested: int | None) -> Iterator[DomainLease]:
     """A ROS domain ID for a run: `requested`, or a free one chosen at random, held by an
-    exclusive flock so that parallel runs on this machine differ. The lock belongs to the
-    open file, which the run's node processes inherit: it is released only when this
-    process and every node have closed it, so a node that outlives its orchestrator
-    (however that died) still keeps its domain from the next run."""
+    exclusive flock on its file in DOMAIN_LOCK_DIR so that parallel runs on this machine
+    differ, whoever runs them with whatever TMPDIR. The lock belongs to the open file,
+    which the run's node processes inherit: it is released only when this process and
+    every node have closed it, so a node that outlives its orchestrator (however that
+    died) still keeps its domain from the next run."""
     candidates = [requested] if requested is not None else random.sample(list(DOMAIN_RANGE), len(DOMAIN_RANGE))
     for domain in candidates:
-        path = Path(tempfile.gettempdir()) / f"pmeds-ros-domain-{domain}.lock"
-        handle = path.open("w")
-        try:
-            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except OSError:
-            handle.close()
+        fd = _open_lock_file(domain_lock_file(domain))
+        if fd is not None:
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError:
+                os.close(fd)
+                fd = None
+        if fd is None:
             if requested is not None:
                 raise RunError(f"ROS domain {requested} is in use by another pmeds-ros run on this machine") from None
             continue
         try:
-            yield DomainLease(domain, handle.fileno())
+            yield DomainLease(domain, fd)
         finally:
-            handle.close()  # no LOCK_UN: that would release the nodes' share of the lock too
+            os.close(fd)  # no LOCK_UN: that would release the nodes' share of the lock too
         return
     raise RunError("no free ROS domain ID in 1..101 on this machine")
 
@@ -153,38 +207,51 @@ def run(
     vehicle = check_run(scenario, tables, place)  # its measuring points name the scene's topics
     bag = options.bag_dir / name
     run_dir = run_files(bag)
+    if run_dir.exists() and not bag.exists():
+        raise RunError(
+            f"{run_dir} exists already, left by a run of that name that recorded no bag (its node logs are "
+            "there): delete that folder or choose another --name"
+        )
     for folder in (bag, run_dir):
         if folder.exists():
             raise RunError(f"{folder} exists already; choose another --name")
     options.bag_dir.mkdir(parents=True, exist_ok=True)
-    with domain_lease(options.domain_id) as lease:
-        domain = lease.domain
-        if not options.quiet:
-            print(
-                f"ROS_DOMAIN_ID={domain}, discovery {options.discovery_range}; watch with: "
-                f"pmeds-ros topic echo --domain-id {domain} {VEHICLE_STATE.path}",
-                flush=True,
-            )
-        run_dir.mkdir()
-        scenario_file = run_dir / "scenario.yaml"
-        scenario_file.write_text(yaml.safe_dump(resolved, sort_keys=False))
-        places = RunPlaces(scenario_file, run_dir / "plan.yaml", bag, name)
-        plan = plan_run(specs, options, places, RunFacts(tuple(body_points(vehicle.measuring_points))))
-        places.plan_file.write_text(plan.to_yaml())
-        env = node_environment(domain, options.discovery_range)
-        start = time.perf_counter()
-        nodes = [_start(n, env, run_dir, lease.fd) for n in plan.nodes]
-        try:
-            _wait_ready(nodes, options.ready_timeout, scenario.run.controller == "lockstep", domain)
-            _named(nodes, watch.DYNAMICS).process.send_signal(signal.SIGUSR1)
-            _watch(nodes, scenario, options)
-            _wait_recorder(nodes, 30.0)
-        except BaseException:
+    try:
+        with domain_lease(options.domain_id) as lease:
+            domain = lease.domain
+            if not options.quiet:
+                print(
+                    f"ROS_DOMAIN_ID={domain}, discovery {options.discovery_range}; watch with: "
+                    f"pmeds-ros topic echo --domain-id {domain} {VEHICLE_STATE.path}",
+                    flush=True,
+                )
+            run_dir.mkdir()
+            scenario_file = run_dir / "scenario.yaml"
+            scenario_file.write_text(yaml.safe_dump(resolved, sort_keys=False))
+            places = RunPlaces(scenario_file, run_dir / "plan.yaml", bag, name)
+            plan = plan_run(specs, options, places, RunFacts(tuple(body_points(vehicle.measuring_points))))
+            places.plan_file.write_text(plan.to_yaml())
+            profile = run_profile(run_dir, options.stall_timeout, os.environ, Path.cwd())  # the participant lease
+            if profile.note and not options.quiet:
+                print(profile.note, flush=True)
+            env = {**node_environment(domain, options.discovery_range), **profile.env}
+            start = time.perf_counter()
+            nodes = [_start(n, env, run_dir, lease.fd) for n in plan.nodes]
+            try:
+                _wait_ready(nodes, options.ready_timeout, scenario.run.controller == "lockstep", domain)
+                _named(nodes, watch.DYNAMICS).process.send_signal(signal.SIGUSR1)
+                _watch(nodes, scenario, options)
+                _wait_recorder(nodes, 30.0)
+            except BaseException:
+                _stop(nodes)
+                raise
             _stop(nodes)
+            wall = time.perf_counter() - start
+            _drain(nodes, 5.0)
+    except KeyboardInterrupt as exc:  # Ctrl-C, SIGTERM, SIGHUP: the nodes are stopped
+        if isinstance(exc, RunInterrupted):
             raise
-        _stop(nodes)
-        wall = time.perf_counter() - start
-        _drain(nodes, 5.0)
+        raise RunInterrupted(bag) from None
     peak_rss = {n.name: n.peak_rss for n in nodes}
     return RunReport(
         bag=bag,
@@ -293,9 +360,25 @@ def _failed(node: NodeProcess) -> str:
 
 def observe(node: NodeProcess) -> watch.Observed:
     """What the orchestrator sees of a node process now (polls it)."""
+    code = node.process.poll()
     return watch.Observed(
-        node.name, node.process.poll(), node.ready.is_set(), node.progress, node.progress_count, node.waiting
+        node.name,
+        code,
+        node.ready.is_set(),
+        node.progress,
+        node.progress_count,
+        node.waiting,
+        stopped=code is None and process_stopped(node.process.pid),
     )
+
+
+def process_stopped(pid: int) -> bool:
+    """Whether process `pid` is stopped (state T: SIGSTOP or job control; t: stopped by a
+    debugger), from /proc/<pid>/stat; False where that cannot be read."""
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] in ("T", "t")
+    except (OSError, IndexError):
+        return False
 
 
 def _act(decision: watch.Decision, nodes: list[NodeProcess]) -> bool:
@@ -356,16 +439,27 @@ def _wait_recorder(nodes: list[NodeProcess], timeout: float) -> None:
         time.sleep(0.05)
 
 
+STOP_TIMEOUT = 5.0  # s a node has to exit after SIGINT before it is SIGKILLed
+# s the recorder has: it closes the bag (index, metadata.yaml with what the bag lacks), and
+# one that was stopped or fell behind may first have a backlog to get through
+RECORDER_STOP_TIMEOUT = 30.0
+
+
 def _stop(nodes: list[NodeProcess]) -> None:
-    """SIGINT every node still running, then SIGKILL what is left after 5 s."""
+    """SIGINT every node still running and SIGCONT it (a stopped process acts on no signal
+    but SIGKILL: a paused recorder would be killed with its bag open, without
+    metadata.yaml), then SIGKILL what is left after STOP_TIMEOUT s, the recorder after
+    RECORDER_STOP_TIMEOUT s."""
     for node in nodes:
         if node.process.poll() is None:
             with contextlib.suppress(ProcessLookupError):
-                node.process.send_signal(signal.SIGINT)
-    deadline = time.monotonic() + 5.0
+                node.process.send_signal(signal.SIGINT)  # pending until it runs again
+                node.process.send_signal(signal.SIGCONT)
+    start = time.monotonic()
     for node in nodes:
+        limit = RECORDER_STOP_TIMEOUT if node.name == watch.RECORDER else STOP_TIMEOUT
         try:
-            node.process.wait(max(0.0, deadline - time.monotonic()))
+            node.process.wait(max(0.0, start + limit - time.monotonic()))
         except subprocess.TimeoutExpired:
             node.process.kill()
             node.process.wait()

@@ -27,6 +27,7 @@ class Observed:
     progress: status.Progress | None = None  # its latest progress line
     progress_count: int = 0  # progress lines so far
     waiting: status.Waiting | None = None  # what it reported waiting for last (the dynamics)
+    stopped: bool = False  # its process is stopped (state T or t: SIGSTOP, a debugger)
 
 
 @dataclass(frozen=True)
@@ -123,16 +124,23 @@ def running(nodes: Sequence[Observed], still: float, stall_timeout: float) -> De
         if node is not dynamics and node is not recorder and node.returncode is not None:
             return NodeFailed(node.name)
     if still > stall_timeout:
-        return Fail(stalled(dynamics, stall_timeout))
+        return Fail(stalled(dynamics, stall_timeout, [n.name for n in nodes if n.stopped]))
     if recorder.returncode is not None and recorder.returncode != 0:
         return NodeFailed(RECORDER)
     return KEEP
 
 
-def stalled(dynamics: Observed, timeout: float) -> str:
-    """A run without progress for `timeout` s, and what the dynamics last said it waits for."""
+def stalled(dynamics: Observed, timeout: float, stopped: Sequence[str] = ()) -> str:
+    """A run without progress for `timeout` s: the nodes whose processes are `stopped`
+    (those to blame, whatever the others wait for), and what the dynamics last said it
+    waits for."""
     t = dynamics.progress.time if dynamics.progress is not None else 0.0
-    text = f"no progress for {timeout:g} s at simulated t = {t:g} s: a node hangs"
+    text = f"no progress for {timeout:g} s at simulated t = {t:g} s: "
+    if stopped:
+        verb = "is" if len(stopped) == 1 else "are"
+        text += f"{' and '.join(stopped)} {verb} stopped (process state T: SIGSTOP or a debugger)"
+    else:
+        text += "a node hangs"
     if dynamics.waiting is not None:
         topic, step = dynamics.waiting.topic, dynamics.waiting.step
         who = dynamics.waiting.source or (BY_PATH[topic].publisher if topic in BY_PATH else "?")

@@ -11,7 +11,7 @@ from pmeds_ros.commands.scenario_args import add_scenario_arguments, scenario_fr
 from pmeds_ros.errors import UsageError
 from pmeds_ros.interface.exit_codes import ExitCode
 from pmeds_ros.interface.topics import CONTROL_COMMAND, MARKERS, NAMESPACE
-from pmeds_ros.orchestrator import RunError, RunOptions, run
+from pmeds_ros.orchestrator import RunError, RunInterrupted, RunOptions, interrupted, run
 from pmeds_ros.physics.scenario import Scenario
 
 HELP = "run a scenario through the ROS 2 node graph and record it to bags/<name>/"
@@ -174,8 +174,8 @@ def run_variant(args: argparse.Namespace, own: list[str], label: str) -> int:
     except RunError as exc:
         print(f"pmeds-ros run: failed: {exc}")
         return ExitCode.FAILED
-    except KeyboardInterrupt:
-        print("\npmeds-ros run: interrupted; nodes stopped, the bag holds what was recorded")
+    except KeyboardInterrupt as exc:  # RunInterrupted says what the run left
+        print(f"\npmeds-ros run: {exc if isinstance(exc, RunInterrupted) else interrupted(None)}")
         return ExitCode.INTERRUPTED
     print(f"bag: {report.bag} (domain {report.domain_id}, {report.wall_time:.1f} s wall)")
     print(summary(report.metrics, report.measuring_points))
