@@ -98,6 +98,22 @@ def test_a_stall_without_a_waiting_report() -> None:
     assert running(graph(dynamics=dynamics), 29.9, 30.0) == KEEP
 
 
+def test_a_stall_blames_the_stopped_node_whatever_the_dynamics_waits_for() -> None:
+    """The dynamics paused: the forces wait for its kinematics and it reports waiting for
+    nothing new; a node stopped (SIGSTOP) is the one to name."""
+    waiting = Waiting("/pmeds/magnet_forces", 300, 31.0, "forces")
+    dynamics = Observed("dynamics", None, True, Progress(3.0, 1.0), 30, waiting, stopped=True)
+    decision = running(graph(dynamics=dynamics), 30.5, 30.0)
+    assert decision == Fail(
+        "no progress for 30 s at simulated t = 3 s: dynamics is stopped (process state T: SIGSTOP or a "
+        "debugger); the dynamics waits for /pmeds/magnet_forces of step 300 (from forces); every node was stopped"
+    )
+    two = graph(
+        recorder=Observed("recorder", None, True, stopped=True), metrics=Observed("metrics", None, True, stopped=True)
+    )
+    assert "recorder and metrics are stopped" in str(running(two, 31.0, 30.0))
+
+
 def test_a_stall_names_the_topic_and_who_holds_it() -> None:
     named = Waiting("/pmeds/consumer_progress", 4000, 31.0, "scene")
     dynamics = Observed("dynamics", None, True, Progress(4.0, 1.0), 40, named)
