@@ -6,7 +6,9 @@ from __future__ import annotations
 import contextlib
 import cProfile
 import os
+import signal
 import sys
+import threading
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -158,6 +160,7 @@ def _run_node(factory: Callable[[], RigNode], argv: list[str] | None) -> int:
             print(exc.code, file=sys.stderr)
             code = int(ExitCode.FAILED)
     finally:
+        ignore_interrupts()
         if node is not None:
             if code == ExitCode.OK:
                 code = int(node.on_exit(interrupted))
@@ -170,6 +173,17 @@ def _run_node(factory: Callable[[], RigNode], argv: list[str] | None) -> int:
         code = int(ExitCode.INTERRUPTED)
     report_peak_rss()
     return code
+
+
+def ignore_interrupts() -> None:
+    """Ignore SIGINT from here on (main thread only). rclpy's handler ends the spin through
+    its guard condition and also passes the signal on to Python's, whose KeyboardInterrupt
+    may come a moment later, once the node is already in `on_exit`: seen with a recorder
+    resumed (SIGCONT) with the orchestrator's SIGINT pending, whose bag was then never
+    closed. A stopping node finishes its exit; the orchestrator SIGKILLs it if it takes
+    too long."""
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def report_peak_rss() -> None:

@@ -7,7 +7,10 @@ from __future__ import annotations
 
 import os
 import signal
+import subprocess
+import sys
 import tempfile
+import time
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
@@ -27,7 +30,7 @@ from pmeds_ros.dds_profile import (
     run_profile,
 )
 from pmeds_ros.interface.topics import RUN_STATUS
-from pmeds_ros.orchestrator import RunError, RunOptions, domain_lease, interrupted, run, run_files
+from pmeds_ros.orchestrator import RunError, RunOptions, domain_lease, interrupted, process_stopped, run, run_files
 from tests.conftest import by_topic, cli, node_pid, start_run, wait_for_step
 from tests.orchestrator.test_faults import CAR, LONG_CAR, canonical_messages, reference_car, run_with_paused
 
@@ -86,6 +89,25 @@ def test_a_pause_shorter_than_the_stall_timeout_loses_nothing(reference_car: Pat
 # ---- a stall ----------------------------------------------------------------------------
 
 
+def test_a_stopped_process_is_seen_as_stopped() -> None:
+    sleeper = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"])
+    try:
+        assert not process_stopped(sleeper.pid)
+        sleeper.send_signal(signal.SIGSTOP)
+        deadline = time.monotonic() + 10
+        while not process_stopped(sleeper.pid) and time.monotonic() < deadline:
+            time.sleep(0.01)
+        assert process_stopped(sleeper.pid)
+        sleeper.send_signal(signal.SIGCONT)
+        while process_stopped(sleeper.pid) and time.monotonic() < deadline:
+            time.sleep(0.01)
+        assert not process_stopped(sleeper.pid)
+    finally:
+        sleeper.kill()
+        sleeper.wait()
+    assert not process_stopped(sleeper.pid)  # gone: not stopped
+
+
 @pytest.mark.graph
 def test_a_stopped_recorder_is_named_and_resumed_to_close_its_bag(tmp_path: Path) -> None:
     """SIGSTOPped and never resumed by the test: the orchestrator SIGCONTs it as it stops
@@ -123,13 +145,13 @@ def test_the_domain_lease_ignores_tmpdir(tmp_path: Path, monkeypatch: pytest.Mon
 
 @pytest.mark.graph
 def test_runs_with_different_tmpdirs_do_not_share_a_domain(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    for folder in ("a", "b"):
+    for folder in ("tmp-a", "tmp-b"):
         (tmp_path / folder).mkdir()
-    monkeypatch.setenv("TMPDIR", str(tmp_path / "a"))
+    monkeypatch.setenv("TMPDIR", str(tmp_path / "tmp-a"))
     first, domain = start_run("run.duration=9", "--rate", "0.5", "--bag-dir", str(tmp_path), "--name", "a")
     try:
         wait_for_step(domain, first, 100)
-        monkeypatch.setenv("TMPDIR", str(tmp_path / "b"))
+        monkeypatch.setenv("TMPDIR", str(tmp_path / "tmp-b"))
         taken = cli("run", *UNIT_SHORT, "--domain-id", str(domain), "--bag-dir", str(tmp_path), "--name", "b")
     finally:
         first.send_signal(signal.SIGINT)
