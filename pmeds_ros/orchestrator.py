@@ -414,7 +414,9 @@ def _watch(nodes: list[NodeProcess], scenario: Scenario, options: RunOptions) ->
     while True:
         seen = [observe(n) for n in nodes]
         now = next(o for o in seen if o.name == watch.DYNAMICS)
-        decision = watch.running(seen, clock.still(now.progress_count, time.monotonic()), options.stall_timeout)
+        stopped = frozenset(o.name for o in seen if o.stopped)
+        still = clock.still(now.progress_count, time.monotonic(), stopped)
+        decision = watch.running(seen, still, options.stall_timeout)
         if now.returncode is not None and not options.quiet and shown:
             print()  # the progress line ends with the run
         if _act(decision, nodes):

@@ -101,15 +101,24 @@ def starting(nodes: Sequence[Observed], elapsed: float, timeout: float, lockstep
 
 @dataclass
 class StallClock:
-    """How long the dynamics' progress count has stood still (the orchestrator's wall clock, s)."""
+    """How long the dynamics' progress count has stood still (the orchestrator's wall clock, s).
+
+    A node that resumes after being stopped restarts the clock: the graph then gets a whole
+    stall timeout to catch up (a reliable writer resends what a paused reader missed at its
+    next heartbeat, every 3 s in Fast DDS, and a long backlog may take a few rounds), so a
+    pause shorter than the stall timeout never ends the run, while a node stopped for longer
+    still does, named (`stalled`)."""
 
     seen: int
     moved: float  # when it last changed
+    stopped: frozenset[str] = frozenset()  # the nodes stopped at the last look
 
-    def still(self, count: int, now: float) -> float:
-        """Seconds without progress at `now`, given the progress count then (0 if it moved)."""
-        if count != self.seen:
+    def still(self, count: int, now: float, stopped: frozenset[str] = frozenset()) -> float:
+        """Seconds without progress at `now`, given the progress count and the nodes
+        stopped then (0 if it moved or a node resumed)."""
+        if count != self.seen or self.stopped - stopped:
             self.seen, self.moved = count, now
+        self.stopped = stopped
         return now - self.moved
 
 

@@ -135,6 +135,15 @@ def test_the_stall_clock_counts_from_the_last_progress() -> None:
     assert clock.still(3, 150.0) == 39.0
 
 
+def test_a_node_that_resumes_restarts_the_stall_clock() -> None:
+    """A pause shorter than the stall timeout leaves the graph a whole timeout to catch up."""
+    clock = StallClock(0, 100.0)
+    assert clock.still(0, 125.0, frozenset({"metrics"})) == 25.0  # stopped: the clock runs (a stall names it)
+    assert clock.still(0, 125.5) == 0.0  # resumed
+    assert clock.still(0, 150.0) == 24.5
+    assert clock.still(0, 151.0, frozenset({"recorder"})) == 25.5  # another one stopped: it runs on
+
+
 def test_finishing_until_the_recorder_closes_the_bag() -> None:
     after = graph(dynamics=Observed("dynamics", 0))
     assert finishing(after, 1.0, 30.0) == KEEP
