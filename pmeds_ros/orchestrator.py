@@ -203,7 +203,8 @@ def run(
     """Run the scenario through the node graph of the table `specs` (interface.nodes: the
     rig's by default; a caller may add rows) and record it; raises RunError on failure."""
     tables = load_tables(scenario.electromagnetics)  # build the cache once here, not in every node
-    name = options.name or f"{scenario.run.name}-{datetime.now().strftime('%Y%m%d-%H%M%S')}"
+    default = f"{scenario.run.name}-{datetime.now().strftime('%Y%m%d-%H%M%S')}"
+    name = options.name if options.name is not None else default  # '' is refused by check_run, not replaced
     place = RunPlace(
         options.bag_dir, name, options.domain_id, options.stall_timeout, options.ready_timeout, options.thin_state
     )

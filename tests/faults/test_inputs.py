@@ -370,3 +370,14 @@ def test_any_error_message_is_bounded() -> None:
     lines = text.splitlines()
     assert len(lines) == 1 + MESSAGE_LINES + 1 and lines[-1] == "... and 975 more"
     assert all(len(line) < LINE_CHARACTERS + 40 for line in lines)
+
+
+def test_an_empty_run_name_through_the_orchestrators_api_is_refused_not_replaced(tmp_path: Path) -> None:
+    """`RunOptions(name="")` is a name the caller gave: refused before any node starts, like
+    `--name ''`, instead of quietly running under the default name."""
+    from pmeds_ros.orchestrator import RunOptions, run
+
+    scenario, resolved = load_scenario(CONFIG_DIR / "single_unit.yaml")
+    with pytest.raises(ConfigError, match="run name"):
+        run(scenario, resolved, RunOptions(name="", bag_dir=tmp_path / "bags"))
+    assert not (tmp_path / "bags").exists() or not any((tmp_path / "bags").iterdir())
