@@ -17,7 +17,7 @@ from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 from rosbags.typesys.store import Typestore
 
 from pmeds_ros import resources
-from pmeds_ros.interface.topics import RIDE_METRICS, RUN_STATUS, VEHICLE_STATE, Topic
+from pmeds_ros.interface.topics import RIDE_METRICS, RUN_CONFIG, RUN_STATUS, VEHICLE_STATE, Topic
 from pmeds_ros.physics.arrays import FloatArray, IntArray
 from pmeds_ros.physics.ride.metrics import METRIC_FIELDS
 
@@ -131,13 +131,26 @@ def state_history(messages: Iterable[Any]) -> StateHistory:
 
 
 def final_metrics(bag: Path) -> dict[str, dict[str, float]]:
-    """The final ride_metrics of a bag: location -> metric -> value (SI)."""
-    out: dict[str, dict[str, float]] = {}
-    for _, _, msg in read_messages(bag, [RIDE_METRICS.path]):
-        if msg.final:
-            for i, location in enumerate(msg.location):
-                out[location] = {name: float(getattr(msg, name)[i]) for name in METRIC_FIELDS}
-    return out
+    """The final ride_metrics of a bag: location -> metric -> value (SI); empty without
+    them. Only the run's own: a final message must be for the run's last step (n_steps of
+    its run_config), and there is one; ValueError for any other final message (a stranger's
+    in the bag), so that no other run's numbers are taken for this one's."""
+    configs = [m for _, _, m in read_messages(bag, [RUN_CONFIG.path])]
+    finals = [m for _, _, m in read_messages(bag, [RIDE_METRICS.path]) if m.final]
+    if not configs or not finals:
+        return {}
+    last = int(configs[0].n_steps)
+    if len(configs) > 1 or len(finals) > 1 or int(finals[0].step) != last:
+        steps = ", ".join(str(int(m.step)) for m in finals)
+        raise ValueError(
+            f"{bag}: final {RIDE_METRICS.path} for step(s) {steps} and {len(configs)} run_config(s); "
+            f"a run has one, for its last step {last}: another publisher's messages are in the bag"
+        )
+    msg = finals[0]
+    return {
+        location: {name: float(getattr(msg, name)[i]) for name in METRIC_FIELDS}
+        for i, location in enumerate(msg.location)
+    }
 
 
 COMPLETE_KEY = "pmeds_ros.complete"  # custom_data in metadata.yaml: "true" or "false", set by the recorder

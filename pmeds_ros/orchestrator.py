@@ -169,7 +169,8 @@ def run(
         scenario_file = run_dir / "scenario.yaml"
         scenario_file.write_text(yaml.safe_dump(resolved, sort_keys=False))
         places = RunPlaces(scenario_file, run_dir / "plan.yaml", bag, name)
-        plan = plan_run(specs, options, places, RunFacts(tuple(body_points(vehicle.measuring_points))))
+        facts = RunFacts(tuple(body_points(vehicle.measuring_points)), scenario.run.controller != "none")
+        plan = plan_run(specs, options, places, facts)
         places.plan_file.write_text(plan.to_yaml())
         env = node_environment(domain, options.discovery_range)
         start = time.perf_counter()
@@ -186,11 +187,17 @@ def run(
         wall = time.perf_counter() - start
         _drain(nodes, 5.0)
     peak_rss = {n.name: n.peak_rss for n in nodes}
+    try:
+        metrics = final_metrics(bag)
+    except ValueError as exc:
+        raise RunError(str(exc)) from None
+    if not metrics:
+        raise RunError(f"{bag}: no final ride metrics for the run's last step")
     return RunReport(
         bag=bag,
         domain_id=domain,
         wall_time=wall,
-        metrics=final_metrics(bag),
+        metrics=metrics,
         peak_rss=peak_rss,
         measuring_points=vehicle.measuring_points,
     )

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import json
 from collections.abc import Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Protocol
 
@@ -58,6 +58,9 @@ class RunPlan:
     # every topic of the run, `subscribers` the run's nodes that subscribe to it
     topics: tuple[Topic, ...]
     consumers: tuple[str, ...]  # the nodes the dynamics waits for (empty without flow control)
+    # topic name -> the run's nodes that publish it: any other publisher is a stranger
+    # (topics.OPEN aside), whose messages the run must not count
+    publishers: dict[str, tuple[str, ...]] = field(default_factory=dict)
 
     @property
     def names(self) -> tuple[str, ...]:
@@ -70,6 +73,11 @@ class RunPlan:
     def topic(self, name: str) -> Topic | None:
         """The run's topic of this (table) name, or None."""
         return next((t for t in self.topics if t.name == name), None)
+
+    def publishers_of(self, name: str) -> tuple[str, ...]:
+        """The run's nodes that publish the topic of this (table) name (none for a topic
+        only an outside node publishes, like control_command without --start-skyhook)."""
+        return self.publishers.get(name, ())
 
     def node(self, name: str) -> PlannedNode:
         return next(n for n in self.nodes if n.name == name)
@@ -88,7 +96,7 @@ class RunPlan:
                     for n in self.nodes
                 ],
                 "consumers": list(self.consumers),
-                "topics": [_topic_record(t) for t in self.topics],
+                "topics": [{**_topic_record(t), "publishers": list(self.publishers_of(t.name))} for t in self.topics],
             },
             sort_keys=False,
         )
@@ -106,7 +114,10 @@ class RunPlan:
             )
             for n in data["nodes"]
         )
-        return cls(nodes, tuple(_topic(t) for t in data["topics"]), tuple(str(c) for c in data["consumers"]))
+        publishers = {str(t["name"]): tuple(str(p) for p in t.get("publishers", ())) for t in data["topics"]}
+        return cls(
+            nodes, tuple(_topic(t) for t in data["topics"]), tuple(str(c) for c in data["consumers"]), publishers
+        )
 
 
 def read_plan(path: str | Path) -> RunPlan:
@@ -131,8 +142,13 @@ def plan_run(specs: Sequence[NodeSpec], options: Options, places: RunPlaces, fac
     flow_controlled = tuple(sorted((s.name for s in run if s.flow_controlled), key=lambda n: n == "recorder"))
     consumers = flow_controlled if options.flow_control else ()
     published = [t for s in run for t in s.topics(facts)]
+    publishers: dict[str, tuple[str, ...]] = {}
+    for s in run:
+        for t in s.topics(facts):
+            publishers[t.name] = (*publishers.get(t.name, ()), s.name)
     if flow_controlled:
         published.append(CONSUMER_PROGRESS)
+        publishers[CONSUMER_PROGRESS.name] = flow_controlled
     published += ALWAYS
     unique: dict[str, Topic] = {}
     for t in published:
@@ -158,7 +174,7 @@ def plan_run(specs: Sequence[NodeSpec], options: Options, places: RunPlaces, fac
         )
         for s in run
     )
-    return RunPlan(nodes, topics, consumers)
+    return RunPlan(nodes, topics, consumers, publishers)
 
 
 def _subscribers(topic: Topic, run: Sequence[NodeSpec]) -> tuple[str, ...]:

@@ -119,6 +119,17 @@ CONTROL_COMMAND = Topic(
     "per unit: actuator force (N, + pushing the magnet up) for step `step`",
     subscribers=("dynamics", "recorder"),
 )
+APPLIED_COMMAND = Topic(
+    "applied_command",
+    "pmeds_msgs/msg/ControlCommand",
+    DATA,
+    "every block, with a controller",
+    "dynamics",
+    "the command the dynamics held over the block that starts at `step`: actuator force per unit (N); "
+    "empty before the first valid command",
+    subscribers=("recorder",),
+    sequence="block",
+)
 RIDE_METRICS = Topic(
     "ride_metrics",
     "pmeds_msgs/msg/RideMetrics",
@@ -199,6 +210,7 @@ TOPICS: tuple[Topic, ...] = (
     MAGNET_FORCES,
     VEHICLE_STATE,
     CONTROL_COMMAND,
+    APPLIED_COMMAND,
     RIDE_METRICS,
     RUN_CONFIG,
     RUN_STATUS,
@@ -206,6 +218,10 @@ TOPICS: tuple[Topic, ...] = (
     CONSUMER_PROGRESS,
 )
 RECORDED = tuple(t for t in TOPICS if t.recorded)
+# topics that any node of the run's domain may publish: external controllers are foreign by
+# design (docs/controllers.md); what the dynamics applied of them is on APPLIED_COMMAND. A
+# publisher of any other topic that the run plan does not name fails the run
+OPEN = (CONTROL_COMMAND,)
 BY_PATH = {t.path: t for t in TOPICS}
 # topics with one message per coupling block, stamped with its first step
 PER_BLOCK = tuple(t for t in TOPICS if t.sequence == "block")

@@ -10,12 +10,19 @@ carry data (served by the fast loop), whether it has finished, and its exit stat
 from __future__ import annotations
 
 import importlib
+import time
 from collections.abc import Callable, Sequence
-from typing import Any
+from typing import Any, cast
 
 from builtin_interfaces.msg import Time
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.clock import Clock, ClockType
+from rclpy.event_handler import (
+    EventHandler,
+    QoSSubscriptionEventType,
+    QoSSubscriptionMatchedInfo,
+    SubscriptionEventCallbacks,
+)
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -26,9 +33,19 @@ from rclpy.timer import Timer
 
 from pmeds_ros.errors import RigError, UsageError
 from pmeds_ros.interface.exit_codes import ExitCode
+from pmeds_ros.interface.matching import (
+    Endpoint,
+    ForeignPublisherError,
+    MatchLedger,
+    Verdict,
+    stranger_message,
+    strangers,
+)
 from pmeds_ros.interface.plan import read_plan
 from pmeds_ros.interface.status import Ready, report
-from pmeds_ros.interface.topics import CONSUMER_PROGRESS, FRAME, NAMESPACE, PROGRESS_BLOCKS, Qos, Topic
+from pmeds_ros.interface.topics import CONSUMER_PROGRESS, FRAME, NAMESPACE, OPEN, PROGRESS_BLOCKS, Qos, Topic
+
+NAMING_TIME = 10.0  # s wall: how long a new publisher's node may stay unknown to the graph
 
 
 def qos_profile(qos: Qos) -> QoSProfile:
@@ -76,6 +93,7 @@ class RigNode(Node):
         overrides = [Parameter("use_sim_time", value=True)] if use_sim_time else []
         super().__init__(name, namespace=NAMESPACE, parameter_overrides=overrides)
         self.data: list[Subscription] = []
+        self.data_events: list[EventHandler] = []  # served by the fast loop, before the data
         self.scenario_path = str(self.parameter("scenario", "", "the resolved scenario YAML this node runs"))
         self.expected_subscribers = int(
             self.parameter("expected_subscribers", 1, "subscribers per publisher without `graph`", lo=0, hi=64)
@@ -85,6 +103,7 @@ class RigNode(Node):
         plan = str(self.parameter("run_plan", "", "the run plan YAML (interface.plan): the run's nodes and topics"))
         self.plan = read_plan(plan) if plan else None
         self.topic_of: dict[Publisher, Topic] = {}
+        self.refusing = False  # a stranger publishes a consumed topic: take no more data
 
     # ---- the contract with runtime.run_node -----------------------------------------------
     def data_subscriptions(self) -> list[Subscription]:
@@ -152,10 +171,39 @@ class RigNode(Node):
         return self.expected_subscribers
 
     def subscribe(self, topic: Topic, callback: Callable[[Any], None], raw: bool = False) -> Subscription:
-        """A data subscription of `topic` with the table's type and QoS (served by the fast loop)."""
-        sub = self.create_subscription(message_class(topic.type), topic.name, callback, qos_profile(topic.qos), raw=raw)
+        """A data subscription of `topic` with the table's type and QoS (served by the fast
+        loop). With a run plan, its publishers are checked (`PublisherCheck`): once a
+        stranger is seen, the node takes no more data and fails (`on_foreign`)."""
+        if self.plan is None or topic in OPEN:
+            sub = self.create_subscription(
+                message_class(topic.type), topic.name, callback, qos_profile(topic.qos), raw=raw
+            )
+        else:
+            check = PublisherCheck(self, topic, self.plan.publishers_of(topic.name))
+
+            def take(message: Any) -> None:
+                if not self.refusing:
+                    callback(message)
+
+            events = SubscriptionEventCallbacks(matched=check.on_matched)
+            sub = self.create_subscription(
+                message_class(topic.type), topic.name, take, qos_profile(topic.qos), raw=raw, event_callbacks=events
+            )
+            check.subscription = sub
+            # served by the fast loop alone: an executor that also waits on it checks a
+            # handler's readiness lazily, against the index of the other's wait set
+            for handler in cast(list[EventHandler], sub.event_handlers):  # rclpy annotates one handler
+                if handler.event_type == QoSSubscriptionEventType.RCL_SUBSCRIPTION_MATCHED:
+                    self.remove_waitable(handler)
+                    self.data_events.append(handler)
         self.data.append(sub)
         return sub
+
+    def on_foreign(self, error: ForeignPublisherError) -> None:
+        """A stranger publishes a topic this node consumes (`error` names both): fail with it
+        (`run_node` then exits with its status after `on_error`). The recorder overrides
+        this: it closes the bag marked incomplete."""
+        raise error
 
     def steady_timer(self, period: float, callback: Callable[[], None]) -> Timer:
         """A wall-clock timer: simulated time stands still until the dynamics steps."""
@@ -174,6 +222,71 @@ class RigNode(Node):
                 self.report_ready()
 
         timer = self.steady_timer(0.02, check)
+
+
+class PublisherCheck:
+    """Whether every publisher a subscription has matched is one of the run's own: its
+    matched status counted against the plan's publishers (`matching.MatchLedger`), and each
+    new publisher looked up in the ROS graph by node name, retried while the graph does not
+    know the node yet (a publisher's endpoint can be matched before its node's name is
+    known). A stranger makes the node refuse data at once, and fail naming it."""
+
+    def __init__(self, node: RigNode, topic: Topic, planned: tuple[str, ...]) -> None:
+        self.node, self.topic, self.planned = node, topic, planned
+        self.ledger = MatchLedger(len(planned))
+        self.subscription: Subscription | None = None
+        self.unnamed: set[bytes] = set()  # endpoints seen whose node the graph did not know yet
+        self.deadline = 0.0
+        self.timer: Timer | None = None
+        self.unsure = False  # a re-match that counts cannot place: warn if the graph shows no stranger
+        self.counted = False  # the counts say a stranger matched: fail, named or not
+
+    def on_matched(self, status: QoSSubscriptionMatchedInfo) -> None:
+        verdict = self.ledger.update(int(status.total_count), int(status.current_count))
+        if verdict is Verdict.STRANGER:
+            self.counted = self.node.refusing = True  # before its first sample is taken; named below
+        self.unsure |= verdict is Verdict.UNSURE
+        if int(status.total_count_change) > 0 or verdict is not Verdict.OWN:
+            self.deadline = time.monotonic() + NAMING_TIME
+            if not self.look(final=False) and self.timer is None:
+                self.timer = self.node.steady_timer(0.05, self.retry)
+
+    def retry(self) -> None:
+        if self.look(final=time.monotonic() > self.deadline) and self.timer is not None:
+            self.node.destroy_timer(self.timer)
+            self.timer = None
+
+    def endpoints(self) -> list[Endpoint]:
+        assert self.subscription is not None
+        infos = self.node.get_publishers_info_by_topic(self.subscription.topic_name)
+        return [Endpoint(i.node_name, i.node_namespace, bytes(i.endpoint_gid)) for i in infos]
+
+    def look(self, final: bool) -> bool:
+        """Look the topic's publishers up in the graph; fail on a stranger. True when done
+        (nothing left to name), False to look again."""
+        now = self.endpoints()
+        present = {e.gid for e in now}
+        gone_unnamed = self.unnamed - present  # left before the graph named them: not ours
+        self.unnamed = {e.gid for e in now if not e.known}
+        found = strangers([e for e in now if e.known], self.planned, self.node.get_namespace())
+        if found or gone_unnamed or (final and (self.unnamed or self.counted)):
+            found += [e for e in now if not e.known]
+            self.fail(found)
+            return True
+        if self.unnamed or self.counted:
+            return False  # wait for the graph to name them
+        if self.unsure:
+            self.unsure = False
+            self.node.get_logger().warning(
+                f"{self.topic.path}: a publisher matched again and one was lost between two checks; the graph "
+                f"shows only the run's own now (a lost participant back, or a stranger that came and went)"
+            )
+        return True
+
+    def fail(self, found: list[Endpoint]) -> None:
+        self.node.refusing = True
+        message = stranger_message(self.topic.path, found, self.planned, self.node.get_namespace())
+        self.node.on_foreign(ForeignPublisherError(message))
 
 
 class ProgressReporter:

@@ -6,12 +6,19 @@ the QoS its publisher offers (`bagio.offered_qos`, so that `ros2 bag play` keeps
 transient-local topics transient local), its type description hash (RIHS01) and
 `ros_distro: jazzy`.
 
-Log times are the messages' simulated-time stamps, so reruns give identical bags. Topics
+Log times are the messages' simulated-time stamps, so reruns give identical bags; an
+outside controller's control_command is logged at the step it is for in lockstep (the
+same bag again) and, free-running (`latest`), at the simulated time the recorder had
+reached when it came (its header may be empty), never before an earlier one: what the
+dynamics applied is on applied_command, stamped with its block. Topics
 are recorded under their resolved names (remapping applies). Every topic with a
 `sequence` (one message per block, one per step, or rows like the track excitation) is
 checked for step continuity as it arrives; the recorder reports its progress (flow
 control) and stops by itself once it has the last step of each, the final metrics and
-the DONE status. The bag's metadata says whether it is complete
+the DONE status. Every recorded topic's publishers are checked against the run plan
+(`base.PublisherCheck`): a publisher of another run or any other stranger (control_command
+aside) makes the recorder stop recording, naming the topic and the node, and exit 1. The
+bag's metadata says whether it is complete
 (custom_data `pmeds_ros.complete`, with `pmeds_ros.problem` when not): a gap, a missing
 step or an interrupt leaves it marked incomplete. On SIGINT or SIGTERM the recorder closes
 the bag, which stays readable. With `state_every` N > 1 only the first vehicle_state block
@@ -29,7 +36,7 @@ from pathlib import Path
 from typing import Any
 
 import yaml
-from pmeds_msgs.msg import RideMetrics, RunStatus
+from pmeds_msgs.msg import ControlCommand, RideMetrics, RunStatus
 from rclpy.serialization import deserialize_message
 from rosbags.rosbag2 import StoragePlugin, Writer
 
@@ -47,7 +54,9 @@ from pmeds_ros.config import validate
 from pmeds_ros.errors import UsageError
 from pmeds_ros.interface.continuity import DataLossError, StepSequence
 from pmeds_ros.interface.exit_codes import ExitCode
+from pmeds_ros.interface.matching import ForeignPublisherError
 from pmeds_ros.interface.topics import (
+    APPLIED_COMMAND,
     CONTROL_COMMAND,
     RECORDED,
     RIDE_METRICS,
@@ -60,7 +69,7 @@ from pmeds_ros.nodes.base import ProgressReporter, RigNode, message_class
 from pmeds_ros.nodes.runtime import run_node
 from pmeds_ros.physics.scenario import Scenario
 
-OPTIONAL = (CONTROL_COMMAND,)  # without a run plan: recorded when someone publishes it
+OPTIONAL = (CONTROL_COMMAND, APPLIED_COMMAND)  # without a run plan: recorded when someone publishes it
 
 
 @dataclass(frozen=True)
@@ -82,6 +91,7 @@ class RecorderNode(RigNode):
             raise UsageError(f"recorder: parameter bag must name a folder that does not exist yet, got {bag}")
         run = validate(Scenario, yaml.safe_load(Path(self.scenario_path).read_text()), self.scenario_path).run
         self.n_steps, self.coupling = run.n_steps, run.coupling_steps
+        self.lockstep = run.controller == "lockstep"
         self.h_ns = round(run.time_step * 1e9)
         self.state_every = int(
             self.parameter("state_every", 1, "record the first vehicle_state block of every N", lo=1, hi=1_000_000)
@@ -121,6 +131,9 @@ class RecorderNode(RigNode):
         self.final_metrics = self.done_status = False
         self.problem: str | None = None
         self.lost = False  # the problem is lost data (not an interrupt)
+        self.foreign = False  # the problem is a stranger's publisher
+        self.reached = 0  # ns: the latest stamp of a per-block or per-step topic recorded
+        self.command_time = 0  # ns: the log time of the latest control_command
         self.configs = 0  # run_config messages: one per run
         self.count = 0
         self.ready_when_connected([], [subscriptions[t] for t in required])
@@ -136,6 +149,10 @@ class RecorderNode(RigNode):
             return
         topic, sequence = route.topic, route.sequence
         stamp = 0 if route.stamp_offset is None else stamp_ns(data, route.stamp_offset)
+        if sequence is not None and route.row_type is None:
+            self.reached = max(self.reached, stamp)
+        elif topic.name == CONTROL_COMMAND.name:
+            stamp = self.command_log_time(data)
         if topic.name != VEHICLE_STATE.name or (stamp // self.h_ns // self.coupling) % self.state_every == 0:
             self.writer.write(route.connection, stamp, data)
             self.count += 1
@@ -153,25 +170,37 @@ class RecorderNode(RigNode):
                 message = deserialize_message(data, route.row_type)
                 sequence.add(int(message.step), int(message.rows) - 1)
             elif topic.name == RIDE_METRICS.name:
-                self.final_metrics |= bool(deserialize_message(data, RideMetrics).final)
+                metrics = deserialize_message(data, RideMetrics)
+                if metrics.final and int(metrics.step) != self.n_steps:
+                    raise DataLossError(
+                        f"a final {RIDE_METRICS.path} for step {metrics.step}; the run's last step is {self.n_steps}"
+                    )
+                self.final_metrics |= bool(metrics.final)
             elif topic.name == RUN_STATUS.name:
                 self.done_status |= deserialize_message(data, RunStatus).state in (RunStatus.DONE, RunStatus.FAILED)
         except DataLossError as exc:
             self.problem, self.lost = str(exc), True
             self.get_logger().fatal(f"{exc}: the bag is marked incomplete")
 
-    def report_ready(self) -> None:
-        """Ready, unless another run publishes in this domain: its messages would mix into the bag."""
-        others = self.count_publishers(self.connections[self.named[RUN_CONFIG.name]].topic) - 1
-        if others > 0:
-            self.refuse(f"{others} other publisher(s) of it")
-            return
-        super().report_ready()
+    def command_log_time(self, data: bytes) -> int:
+        """The log time (ns) of a control_command: in lockstep the step it is for, free-running
+        the simulated time recorded so far (what rosbag2's receive time is on the wall
+        clock); never before the previous command's."""
+        at = int(deserialize_message(data, ControlCommand).step) * self.h_ns if self.lockstep else self.reached
+        self.command_time = max(self.command_time, at)
+        return self.command_time
+
+    def on_foreign(self, error: ForeignPublisherError) -> None:
+        """A stranger publishes a recorded topic: record nothing more (the bag is marked
+        incomplete with the reason) and exit 1."""
+        if self.problem is None:
+            self.problem, self.foreign = str(error), True
+            self.get_logger().fatal(f"refusing to record: {self.problem}")
 
     def refuse(self, seen: str) -> None:
         """Another run publishes in this domain (its dynamics' run_config): record nothing more."""
         topic = self.connections[self.named[RUN_CONFIG.name]].topic
-        self.problem, self.lost = f"another run publishes {topic} in this ROS domain ({seen})", True
+        self.problem, self.foreign = f"another run publishes {topic} in this ROS domain ({seen})", True
         self.get_logger().fatal(f"refusing to record: {self.problem}")
 
     def recorded_up_to(self) -> int:
@@ -219,6 +248,8 @@ class RecorderNode(RigNode):
             print(f"recorder: wrote {self.count} messages, bag {state}", flush=True)
         if self.lost:
             return int(ExitCode.DATA_LOSS)
+        if self.foreign:
+            return int(ExitCode.FAILED)
         return int(ExitCode.INTERRUPTED if self.problem else ExitCode.OK)
 
 

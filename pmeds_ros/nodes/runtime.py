@@ -12,6 +12,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import rclpy
+from rclpy.event_handler import EventHandler
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.impl.implementation_singleton import rclpy_implementation
 from rclpy.node import Node
@@ -34,14 +35,24 @@ class FastLoop:
     messages, the way rclpy's own `wait_for_message` does, and gives the node's executor a
     turn at least every `service_period` s for everything else (parameter services,
     timers). Callbacks are the subscriptions' own, whichever path takes the message.
+    `events` (the data subscriptions' matched events, `base.PublisherCheck`, which the node
+    keeps out of its executor) are served here, before the data: a stranger's match is
+    seen before its first sample is used.
     """
 
-    def __init__(self, node: Node, subscriptions: Sequence[Subscription], service_period: float = 0.05):
+    def __init__(
+        self,
+        node: Node,
+        subscriptions: Sequence[Subscription],
+        service_period: float = 0.05,
+        events: Sequence[EventHandler] = (),
+    ):
         self.node = node
         self.subs = list(subscriptions)
         self.executor = SingleThreadedExecutor(context=node.context)
         self.executor.add_node(node)
-        self.wait_set = rclpy_implementation.WaitSet(len(self.subs), 1, 0, 0, 0, 0, node.context.handle)
+        self.events = list(events)
+        self.wait_set = rclpy_implementation.WaitSet(len(self.subs), 1, 0, 0, 0, len(self.events), node.context.handle)
         self.guard = SignalHandlerGuardCondition(context=node.context)
         self.service_period = service_period
         self.last_service = 0.0
@@ -57,9 +68,16 @@ class FastLoop:
         for sub in self.subs:
             ws.add_subscription(sub.handle)
         ws.add_guard_condition(self.guard.handle)
+        for handler in self.events:
+            handler.add_to_wait_set(ws)
         ws.wait(int(timeout * 1e9))
         if self.guard.handle.pointer in ws.get_ready_entities("guard_condition"):
             return False
+        for handler in self.events:
+            if handler.is_ready(ws):
+                event = handler.take_data()
+                if event is not None:
+                    handler.callback(event)
         ready = ws.get_ready_entities("subscription")
         for sub in self.subs:
             if sub.handle.pointer in ready:
@@ -78,7 +96,7 @@ class FastLoop:
 def spin(node: RigNode) -> bool:
     """Run `node` with a FastLoop until SIGINT, shutdown or `node.finished()`; False when
     SIGINT ended it."""
-    loop = FastLoop(node, node.data_subscriptions())
+    loop = FastLoop(node, node.data_subscriptions(), events=node.data_events)
     try:
         while rclpy.ok() and not node.finished():
             if not loop.spin_once(0.05):
