@@ -174,7 +174,7 @@ class RigNode(Node):
         """A data subscription of `topic` with the table's type and QoS (served by the fast
         loop). With a run plan, its publishers are checked (`PublisherCheck`): once a
         stranger is seen, the node takes no more data and fails (`on_foreign`)."""
-        if self.plan is None or topic in OPEN:
+        if self.plan is None or any(topic.name == t.name for t in OPEN):  # the plan's copy: compare names
             sub = self.create_subscription(
                 message_class(topic.type), topic.name, callback, qos_profile(topic.qos), raw=raw
             )
@@ -198,6 +198,14 @@ class RigNode(Node):
                     self.data_events.append(handler)
         self.data.append(sub)
         return sub
+
+    def destroy_node(self) -> None:
+        """rclpy's, once the matched events the fast loop served are the node's waitables
+        again (destroying a subscription removes its event handlers from them)."""
+        for handler in self.data_events:
+            self.add_waitable(handler)
+        self.data_events.clear()
+        super().destroy_node()
 
     def on_foreign(self, error: ForeignPublisherError) -> None:
         """A stranger publishes a topic this node consumes (`error` names both): fail with it
