@@ -169,8 +169,7 @@ def run(
         scenario_file = run_dir / "scenario.yaml"
         scenario_file.write_text(yaml.safe_dump(resolved, sort_keys=False))
         places = RunPlaces(scenario_file, run_dir / "plan.yaml", bag, name)
-        facts = RunFacts(tuple(body_points(vehicle.measuring_points)), scenario.run.controller != "none")
-        plan = plan_run(specs, options, places, facts)
+        plan = plan_run(specs, options, places, RunFacts(tuple(body_points(vehicle.measuring_points))))
         places.plan_file.write_text(plan.to_yaml())
         env = node_environment(domain, options.discovery_range)
         start = time.perf_counter()

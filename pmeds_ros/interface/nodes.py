@@ -16,7 +16,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from enum import Enum
 
-from pmeds_ros.interface.topics import APPLIED_COMMAND, MARKERS, TOPICS, VEHICLE_STATE, Topic, accel_topic
+from pmeds_ros.interface.topics import MARKERS, TOPICS, VEHICLE_STATE, Topic, accel_topic
 
 
 @dataclass(frozen=True)
@@ -61,7 +61,6 @@ class RunFacts:
     """What a node's topics may depend on, known before any node starts."""
 
     body_points: tuple[str, ...]  # the vehicle's car-body measuring points (by role), in its order
-    controlled: bool = False  # run.controller is not "none": the dynamics records what it applied
 
 
 # every node's: see nodes.base.RigNode
@@ -113,11 +112,6 @@ def scene_topics(facts: RunFacts) -> tuple[Topic, ...]:
     return (MARKERS, *(accel_topic(p) for p in facts.body_points))
 
 
-def dynamics_topics(facts: RunFacts) -> tuple[Topic, ...]:
-    """The dynamics' topics of the table; applied_command only in a run with a controller."""
-    return tuple(t for t in TOPICS if t.publisher == "dynamics" and (facts.controlled or t is not APPLIED_COMMAND))
-
-
 NODES: tuple[NodeSpec, ...] = (
     NodeSpec(
         "recorder",
@@ -150,7 +144,6 @@ NODES: tuple[NodeSpec, ...] = (
     NodeSpec(
         "dynamics",
         "pmeds_ros.nodes.dynamics_node",
-        publishes=dynamics_topics,
         parameters=(
             Param("autostart", Fixed("false")),  # started by SIGUSR1 once every node is up
             Param("rate", Option("rate")),

@@ -123,10 +123,10 @@ APPLIED_COMMAND = Topic(
     "applied_command",
     "pmeds_msgs/msg/ControlCommand",
     DATA,
-    "every block, with a controller",
+    "every block",
     "dynamics",
     "the command the dynamics held over the block that starts at `step`: actuator force per unit (N); "
-    "empty before the first valid command",
+    "empty without one (no controller, or before its first valid command)",
     subscribers=("recorder",),
     sequence="block",
 )

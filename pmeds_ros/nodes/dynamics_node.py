@@ -5,8 +5,8 @@ block step of the physics core (`physics.simulation.block_step.step_block`). At 
 first step k it publishes /clock (t_k) and unit_kinematics, feeds magnet_forces,
 track_excitation and control_command into the lockstep, advances the block once the
 lockstep hands it out, publishes the next block's kinematics and then vehicle_state for
-the block's steps; with a controller, applied_command first: the command it held over the
-block (recorded, so the bag has every command that acted, whoever sent it and however
+the block's steps, after applied_command: the command it held over the block, empty without
+one (recorded, so the bag has every command that acted, whoever sent it and however
 briefly its publisher lived). It publishes run_config (transient local) and run_status.
 
 Stepping starts once the node's topics are connected and it is told to start: at once
@@ -122,12 +122,12 @@ class DynamicsNode(RigNode):
         self.pub_config = self.advertise(RUN_CONFIG)
         self.sub_forces = self.subscribe(MAGNET_FORCES, self.on_forces)
         self.sub_track = self.subscribe(TRACK_EXCITATION, self.on_track)
-        self.pub_applied = None
         if run.controller != "none":
             self.sub_command = self.subscribe(CONTROL_COMMAND, self.on_command)
-            self.pub_applied = self.advertise(APPLIED_COMMAND)
-            self.applied = ControlCommand()
-            self.applied.header.frame_id = FRAME
+        self.pub_applied = self.advertise(APPLIED_COMMAND)
+        self.applied = ControlCommand()
+        self.applied.header.frame_id = FRAME
+        self.no_command = pack(np.zeros(0))
         self.sub_progress = self.subscribe(CONSUMER_PROGRESS, self.on_progress) if self.consumers else None
         self.watchdog = self.steady_timer(0.25, self.check_waiting)
         self.announced = False
@@ -143,8 +143,6 @@ class DynamicsNode(RigNode):
         if interrupted:
             return int(ExitCode.INTERRUPTED)
         for pub in (self.pub_state, self.pub_status, self.pub_clock, self.pub_kin, self.pub_applied):
-            if pub is None:
-                continue
             pub.wait_for_all_acked(rclpy.duration.Duration(seconds=5.0))  # the recorder has it all
         return self.exit_code
 
@@ -173,8 +171,7 @@ class DynamicsNode(RigNode):
         return SetParametersResult(successful=True)
 
     def check_ready(self) -> None:
-        pubs = [self.pub_clock, self.pub_kin, self.pub_state, self.pub_status]
-        pubs += [self.pub_applied] if self.pub_applied is not None else []
+        pubs = [self.pub_clock, self.pub_kin, self.pub_state, self.pub_status, self.pub_applied]
         lockstep = self.lockstep.controller == "lockstep"
         needed = [self.sub_forces, self.sub_track] + ([self.sub_command] if lockstep else [])
         if (
@@ -279,11 +276,10 @@ class DynamicsNode(RigNode):
         if block is None:
             return
         k = block.step
-        if self.pub_applied is not None:
-            self.applied.header.stamp = stamp(k, self.h_ns)
-            self.applied.step = k
-            self.applied.force = pack(block.command if block.command is not None else np.zeros(0))
-            self.pub_applied.publish(self.applied)
+        self.applied.header.stamp = stamp(k, self.h_ns)
+        self.applied.step = k
+        self.applied.force = pack(block.command) if block.command is not None else self.no_command
+        self.pub_applied.publish(self.applied)
         b = step_block(self.rig, k, self.x, block.track, block.forces, block.command)
         self.x = b.next_state
         following = self.lockstep.advance()

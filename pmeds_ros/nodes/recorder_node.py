@@ -56,7 +56,6 @@ from pmeds_ros.interface.continuity import DataLossError, StepSequence
 from pmeds_ros.interface.exit_codes import ExitCode
 from pmeds_ros.interface.matching import ForeignPublisherError
 from pmeds_ros.interface.topics import (
-    APPLIED_COMMAND,
     CONTROL_COMMAND,
     RECORDED,
     RIDE_METRICS,
@@ -69,7 +68,7 @@ from pmeds_ros.nodes.base import ProgressReporter, RigNode, message_class
 from pmeds_ros.nodes.runtime import run_node
 from pmeds_ros.physics.scenario import Scenario
 
-OPTIONAL = (CONTROL_COMMAND, APPLIED_COMMAND)  # without a run plan: recorded when someone publishes it
+OPTIONAL = (CONTROL_COMMAND,)  # without a run plan: recorded when someone publishes it
 
 
 @dataclass(frozen=True)
