@@ -179,11 +179,15 @@ class RigNode(Node):
                 message_class(topic.type), topic.name, callback, qos_profile(topic.qos), raw=raw
             )
         else:
-            check = PublisherCheck(self, topic, self.plan.publishers_of(topic.name))
+            check = PublisherCheck(self, topic, self.plan.publishers_of(topic.name), callback)
 
             def take(message: Any) -> None:
-                if not self.refusing:
-                    callback(message)
+                if self.refusing:
+                    return
+                if check.pending:
+                    check.held.append(message)  # until the graph names every publisher
+                    return
+                callback(message)
 
             events = SubscriptionEventCallbacks(matched=check.on_matched)
             sub = self.create_subscription(
@@ -237,10 +241,14 @@ class PublisherCheck:
     matched status counted against the plan's publishers (`matching.MatchLedger`), and each
     new publisher looked up in the ROS graph by node name, retried while the graph does not
     know the node yet (a publisher's endpoint can be matched before its node's name is
-    known). A stranger makes the node refuse data at once, and fail naming it."""
+    known). A stranger makes the node refuse data at once, and fail naming it. While a
+    publisher's node is not known yet, its messages are held (the first match may be the
+    stranger's, whose latched messages come at once) and handed on once all are the run's."""
 
-    def __init__(self, node: RigNode, topic: Topic, planned: tuple[str, ...]) -> None:
-        self.node, self.topic, self.planned = node, topic, planned
+    def __init__(self, node: RigNode, topic: Topic, planned: tuple[str, ...], deliver: Callable[[Any], None]) -> None:
+        self.node, self.topic, self.planned, self.deliver = node, topic, planned, deliver
+        self.held: list[Any] = []  # messages taken while a publisher was unnamed, in order
+        self.pending = False  # a matched publisher the graph does not name (or show) yet
         self.ledger = MatchLedger(len(planned))
         self.subscription: Subscription | None = None
         self.unnamed: set[bytes] = set()  # endpoints seen whose node the graph did not know yet
@@ -276,13 +284,20 @@ class PublisherCheck:
         present = {e.gid for e in now}
         gone_unnamed = self.unnamed - present  # left before the graph named them: not ours
         self.unnamed = {e.gid for e in now if not e.known}
+        # more matched than the graph shows: a publisher's endpoint not in the graph yet
+        self.pending = bool(self.unnamed) or self.ledger.current > len(now)
         found = strangers([e for e in now if e.known], self.planned, self.node.get_namespace())
-        if found or gone_unnamed or (final and (self.unnamed or self.counted)):
+        if found or gone_unnamed or (final and (self.pending or self.counted)):
             found += [e for e in now if not e.known]
+            self.held.clear()
             self.fail(found)
             return True
-        if self.unnamed or self.counted:
+        if self.pending or self.counted:
             return False  # wait for the graph to name them
+        held, self.held = self.held, []
+        for message in held:  # every publisher is the run's: what came meanwhile is its
+            if not self.node.refusing:
+                self.deliver(message)
         if self.unsure:
             self.unsure = False
             self.node.get_logger().warning(

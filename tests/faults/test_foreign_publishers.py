@@ -145,7 +145,10 @@ def test_a_replay_of_another_runs_metrics_beside_a_run_fails_it_and_is_named(oth
     run, domain = start_run(*RUNNING, "--bag-dir", str(tmp_path), "--name", "a")
     try:
         wait_for_step(domain, run, 300)
-        play = cli("play", str(other_bag), "--topics", RIDE_METRICS.path, "--rate", "0", "--domain-id", str(domain))
+        play = cli(
+            "play", str(other_bag), "--topics", RIDE_METRICS.path, "--rate", "0", "--domain-id", str(domain),
+            "--wait-for-subscribers", "1",
+        )  # it publishes once the run's recorder has matched it: else its messages may reach nobody  # fmt: skip
         assert play.returncode == 0, play.stdout + play.stderr
     finally:
         out = finish(run)
