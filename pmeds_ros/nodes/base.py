@@ -2,9 +2,11 @@
 
 A node declares its parameters with descriptors (typed, with ranges, read-only unless
 they can change during a run), creates its publishers and subscriptions from the topic
-table (`interface.topics`: type and QoS come from there), tells the orchestrator when its
-topics are connected, and answers three questions of the runtime: which subscriptions
-carry data (served by the fast loop), whether it has finished, and its exit status.
+table (`interface.topics`: type and QoS come from there), checks that every publisher its
+subscriptions match is one the run plan names (`PublisherCheck`: a stranger fails the
+node, named), tells the orchestrator when its topics are connected, and answers three
+questions of the runtime: which subscriptions carry data (served by the fast loop), whether
+it has finished, and its exit status.
 """
 
 from __future__ import annotations

@@ -184,8 +184,11 @@ class RecorderNode(RigNode):
     def command_log_time(self, data: bytes) -> int:
         """The log time (ns) of a control_command: in lockstep the step it is for, free-running
         the simulated time recorded so far (what rosbag2's receive time is on the wall
-        clock); never before the previous command's."""
-        at = int(deserialize_message(data, ControlCommand).step) * self.h_ns if self.lockstep else self.reached
+        clock); never before the previous command's, nor after the run's last step."""
+        if self.lockstep:
+            at = min(int(deserialize_message(data, ControlCommand).step), self.n_steps) * self.h_ns
+        else:
+            at = self.reached
         self.command_time = max(self.command_time, at)
         return self.command_time
 
