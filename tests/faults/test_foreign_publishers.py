@@ -207,3 +207,18 @@ def test_every_command_a_short_lived_controller_sent_and_the_dynamics_applied_is
         assert len(raw) == 3  # the recorder had matched it before the first
     # received after step 300 (1 ms steps), so logged then, not at t = 0 before the run's messages
     assert all(t >= 300 * 1_000_000 for t, _ in raw), [t for t, _ in raw]
+
+
+def test_in_lockstep_the_applied_commands_are_the_controllers_and_log_at_their_steps(tmp_path: Path) -> None:
+    """The example controller in lockstep: applied_command holds each block's command, and
+    the commands log at the step they are for, as a rerun would."""
+    short = ["run.duration=0.3", "run.settle_time=0.1", "run.coupling_steps=1"]
+    result = cli("run", *short, "--start-skyhook", "2000", "--bag-dir", str(tmp_path), "--name", "sky", "--quiet")
+    assert result.returncode == 0, result.stdout + result.stderr
+    bag = tmp_path / "sky"
+    messages = by_topic(bag, [APPLIED_COMMAND.path, CONTROL_COMMAND.path])
+    applied, sent = messages[APPLIED_COMMAND.path], messages[CONTROL_COMMAND.path]
+    assert [int(m.step) for m in applied] == [int(m.step) for m in sent] == list(range(301))
+    assert all(list(a.force) == list(c.force) for a, c in zip(applied, sent, strict=True))
+    logged = [t for t, _ in raw_by_topic(bag)[CONTROL_COMMAND.path]]
+    assert logged == [k * 1_000_000 for k in range(301)]
