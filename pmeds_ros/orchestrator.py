@@ -257,11 +257,17 @@ def run(
             raise
         raise RunInterrupted(bag) from None
     peak_rss = {n.name: n.peak_rss for n in nodes}
+    try:
+        metrics = final_metrics(bag)
+    except ValueError as exc:
+        raise RunError(str(exc)) from None
+    if not metrics:
+        raise RunError(f"{bag}: no final ride metrics for the run's last step")
     return RunReport(
         bag=bag,
         domain_id=domain,
         wall_time=wall,
-        metrics=final_metrics(bag),
+        metrics=metrics,
         peak_rss=peak_rss,
         measuring_points=vehicle.measuring_points,
     )
