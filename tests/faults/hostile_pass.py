@@ -337,6 +337,11 @@ def verdict(name: str, outcome: Outcome, reference: list[str]) -> list[str]:
     wrong = []
     if "Traceback" in outcome.out:
         wrong.append("a traceback was printed")
+    if outcome.bag is not None:
+        logs = sorted(outcome.bag.parent.glob(f"{outcome.bag.name}.run/*.log"))
+        shown = [log.name for log in logs if "Traceback" in log.read_text(errors="replace")]
+        if shown:
+            wrong.append(f"a traceback in {', '.join(shown)}")
     if outcome.code == -1000:
         wrong.append(outcome.out.splitlines()[-1])
     if outcome.domain is not None:
