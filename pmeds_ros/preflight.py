@@ -84,7 +84,7 @@ def bag_bytes(scenario: Scenario, n_dof: int, n_units: int, thin_state: int = 1)
     payload, its fixed part (CDR and std_msgs/Header, the step, the array lengths; measured
     on recorded bags) and MESSAGE_OVERHEAD in the MCAP file. Per block: /clock, the unit
     kinematics (5 values per unit), the magnet forces (11 per unit and the speed), the
-    vehicle state (3 per DOF and a gap per unit for each of the block's steps; one block
+    applied command (empty without a controller), the vehicle state (3 per DOF and a gap per unit for each of the block's steps; one block
     in `thin_state`); every 0.1 s of simulated time a track excitation message (4 values
     per unit for each of its steps and the one it shares with the next) and a run status;
     every report period the ride metrics; and FIXED_BAG_BYTES (schemas, run_config,
@@ -93,7 +93,9 @@ def bag_bytes(scenario: Scenario, n_dof: int, n_units: int, thin_state: int = 1)
     run = scenario.run
     blocks = run.n_steps // run.coupling_steps + 1
     tenths = math.ceil(run.duration / 0.1) + 2  # track_excitation and run_status messages
-    per_block = (8 * 5 * n_units + 76) + (8 * (11 * n_units + 1) + 124) + 12 + 3 * MESSAGE_OVERHEAD
+    # clock, kinematics, forces and the applied command (empty without a controller; one
+    # holds 8 bytes per unit more, within the stated accuracy for the car)
+    per_block = (8 * 5 * n_units + 76) + (8 * (11 * n_units + 1) + 124) + 12 + 40 + 4 * MESSAGE_OVERHEAD
     state = math.ceil(blocks / thin_state) * (8 * run.coupling_steps * (3 * n_dof + n_units) + 68 + MESSAGE_OVERHEAD)
     track = 8 * 4 * n_units * (run.n_steps + tenths) + tenths * (100 + 64 + 2 * MESSAGE_OVERHEAD)
     reports = math.ceil(run.duration / 5.0) + 1

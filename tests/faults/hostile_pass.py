@@ -167,7 +167,7 @@ if hasattr(msg, "sperling_vertical"):
     msg.location = ["body", "magnet"]
     for name in ("sperling_vertical", "rms_vertical_acceleration", "peak_vertical_acceleration"):
         setattr(msg, name, [0.123, 0.123])
-pub = node.create_publisher(cls, topic.name, qos_profile(topic.qos))
+pub = node.create_publisher(cls, topic.path, qos_profile(topic.qos))
 print("ready", flush=True)
 while True:
     pub.publish(msg)
@@ -214,18 +214,26 @@ def replay_beside(work: Path) -> Outcome:
 
 
 def full_disk(work: Path) -> Outcome:
-    """The bag on a 2 MB tmpfs (in a user and mount namespace of its own)."""
+    """The bag on a 12 MiB tmpfs (in a user and mount namespace of its own) that a filler
+    fills once the run is going: room enough at the preflight, none a few seconds on."""
     probe = subprocess.run(["unshare", "-rm", "true"], capture_output=True, check=False)
     if probe.returncode != 0:
         return Outcome(0, "[hostile pass] skipped: unshare -rm is not allowed here")
+    small = work / "small"
     script = (
-        f"mkdir -p {work}/small && mount -t tmpfs -o size=2m tmpfs {work}/small && "
-        f"{PYTHON} -m pmeds_ros.cli run run.duration=20 --bag-dir {work}/small --name r; "
-        f'code=$?; {PYTHON} -c "from pmeds_ros.bagio import bag_problem; import sys; '
-        f"print('[hostile pass] bag problem:', bag_problem(sys.argv[1]))\" {work}/small/r; exit $code"
+        f"mkdir -p {small} && mount -t tmpfs -o size=12m tmpfs {small} && "
+        f"(sleep 8; dd if=/dev/zero of={small}/filler bs=1M count=64 2>/dev/null) & "
+        f"{PYTHON} -m pmeds_ros.cli run run.duration=30 --bag-dir {small} --name r; "
+        f'code=$?; wait; {PYTHON} -c "from pathlib import Path; import sys; '
+        f"from pmeds_ros.bagio import bag_problem; "
+        f"print('[hostile pass] bag problem:', bag_problem(Path(sys.argv[1])))\" {small}/r; exit $code"
     )
     result = subprocess.run(["unshare", "-rm", "sh", "-c", script], capture_output=True, text=True, check=False)
-    return Outcome(result.returncode, result.stdout + result.stderr)
+    out = Outcome(result.returncode, result.stdout + result.stderr)
+    if "bag problem: None" in out.out or "disk" not in out.out:
+        out.out += "\n[hostile pass] the bag is not marked incomplete for a full disk"
+        out.code = -1000
+    return out
 
 
 def reference_bag(work: Path) -> Path:
@@ -318,6 +326,7 @@ ATTEMPTS: dict[str, Callable[[Path], Outcome]] = {
     "replayed ride metrics beside a run": replay_beside,
     "full disk": full_disk,
     **{f"bad bag: {k}": bad_bag(k) for k in ("flipped", "truncated", "eight bytes", "length", "no metadata")},
+    **{f"stranger (again) on /pmeds/ride_metrics {i}": foreign_publisher("/pmeds/ride_metrics") for i in range(2)},
     "yaml alias bomb": hostile_yaml(ALIAS_BOMB),
     "yaml nested 5000 deep": hostile_yaml(DEEP),
     "yaml 20 MB value": hostile_yaml(HUGE),
