@@ -85,11 +85,12 @@ def bag_bytes(scenario: Scenario, n_dof: int, n_units: int, thin_state: int = 1)
     on recorded bags) and MESSAGE_OVERHEAD in the MCAP file. Per block: /clock, the unit
     kinematics (5 values per unit), the magnet forces (11 per unit and the speed), the
     applied command (empty without a controller), the vehicle state (3 per DOF and a gap
-    per unit for each of the block's steps; one block in `thin_state`); every 0.1 s of simulated time a track excitation message (4 values
-    per unit for each of its steps and the one it shares with the next) and a run status;
-    every report period the ride metrics; and FIXED_BAG_BYTES (schemas, run_config,
-    summary, metadata.yaml). Within 3 % of the bags recorded by `pmeds-ros run` for the
-    single unit (20 s: 3.05 MB) and the car (4 s: 19.4 MB)."""
+    per unit for each of the block's steps; one block in `thin_state`); every 0.1 s of
+    simulated time a track excitation message (4 values per unit for each of its steps and
+    the one it shares with the next) and a run status; every report period the ride
+    metrics; and FIXED_BAG_BYTES (schemas, run_config, summary, metadata.yaml). Within 3 %
+    of the bags recorded by `pmeds-ros run` for the single unit (20 s: 3.05 MB) and the car
+    (4 s: 19.4 MB)."""
     run = scenario.run
     blocks = run.n_steps // run.coupling_steps + 1
     tenths = math.ceil(run.duration / 0.1) + 2  # track_excitation and run_status messages
