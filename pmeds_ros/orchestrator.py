@@ -435,8 +435,9 @@ def _watch(nodes: list[NodeProcess], scenario: Scenario, options: RunOptions) ->
         stopped = frozenset(o.name for o in seen if o.stopped)
         still = clock.still(now.progress_count, time.monotonic(), stopped)
         decision = watch.running(seen, still, options.stall_timeout)
-        if now.returncode is not None and not options.quiet and shown:
-            print()  # the progress line ends with the run
+        ends = now.returncode is not None or not isinstance(decision, watch.Keep)
+        if ends and not options.quiet and shown:
+            print()  # the progress line ends with the run, and a failure's message starts a line
         if _act(decision, nodes):
             return
         latest = dynamics.progress

@@ -123,6 +123,8 @@ def test_a_stopped_recorder_is_named_and_resumed_to_close_its_bag(tmp_path: Path
             run_.kill()
     assert run_.returncode == 1, out + err
     assert "no progress for 5 s" in out and "recorder is stopped (process state T" in out, out
+    # on a line of its own, not glued to the end of the progress line
+    assert any(line.startswith("pmeds-ros run: failed: no progress") for line in out.splitlines()), out
     bag = tmp_path / "car"
     assert (bag / "metadata.yaml").is_file()
     assert "incomplete" in (bag_problem(bag) or "")
