@@ -295,17 +295,20 @@ def _start(spec: PlannedNode, env: dict[str, str], run_dir: Path, lock_fd: int) 
     for key, value in spec.parameters.items():
         args += ["-p", f"{key}:={value}"]
     log = run_dir / f"{spec.name}.log"
-    with log.open("a") as stderr:  # append: the stdout reader adds the node's other output
-        process = subprocess.Popen(
-            args,
-            stdout=subprocess.PIPE,
-            stderr=stderr,
-            stdin=subprocess.DEVNULL,
-            text=True,
-            env={**env, PARENT_ENV: str(os.getpid())},  # the node stops when this process dies
-            pass_fds=(lock_fd,),  # the domain stays locked while the node lives
-            start_new_session=True,  # Ctrl-C reaches the orchestrator, which stops the nodes in order
-        )
+    log.touch()
+    # stderr joins stdout: every line goes through the reader, which logs it or, where the
+    # log's disk is full, keeps it for the error message (a node's stderr written straight
+    # to its log lost the very line that said the disk was full)
+    process = subprocess.Popen(
+        args,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        stdin=subprocess.DEVNULL,
+        text=True,
+        env={**env, PARENT_ENV: str(os.getpid())},  # the node stops when this process dies
+        pass_fds=(lock_fd,),  # the domain stays locked while the node lives
+        start_new_session=True,  # Ctrl-C reaches the orchestrator, which stops the nodes in order
+    )
     lower_priority(process.pid, spec.niceness)
     node = NodeProcess(spec.name, process, log)
     node.reader = threading.Thread(target=_read_stdout, args=(node, process.stdout), daemon=True)
