@@ -33,7 +33,10 @@ DESCRIPTION = (
     "tools and controllers can run again against recorded data. It first waits for the subscribers "
     "that join (see --settle), so a viewer that subscribes as the topics appear misses nothing."
 )
-SETTLE = 2.0  # s: pmeds-ros view polls the graph every 0.5 s; discovery under load takes longer
+# s: longer than Fast DDS's participant announcement period (3 s), so that a participant
+# whose first announcements were handled late (a loaded machine: a view lost the first
+# 0.9 s of a bag with 2 s) is seen at its next one; pmeds-ros view polls every 0.5 s
+SETTLE = 4.0
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
