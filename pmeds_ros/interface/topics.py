@@ -15,6 +15,10 @@ NAMESPACE = "/pmeds"
 FRAME = "world"  # frame_id of every header: fixed on the smooth guideway, x forward, y left, z up (REP 103/105)
 DATA_DEPTH = 1000  # keep-last depth of data topics: deep enough for a slow subscriber to catch up
 REPORT_DEPTH = 1000  # keep-last depth of the latched reports: every interim ride report of a run stays
+# keep-last depth of the per-step topics (the scene's accelerations): flow control lets up to
+# CREDIT_BLOCKS blocks of them be in flight, coupling_steps messages each (2000 at 10; seen:
+# at full speed the recorder lost 10 steps of one with a depth of DATA_DEPTH)
+STEP_DEPTH = 10_000
 
 
 @dataclass(frozen=True)
@@ -177,7 +181,7 @@ def accel_topic(point: str) -> Topic:
     return Topic(
         f"accel/{point}",
         "geometry_msgs/msg/AccelStamped",
-        DATA,
+        Qos("volatile", STEP_DEPTH),
         "every step, with --scene",
         "scene",
         f"linear acceleration of measuring point {point} in world (m/s^2; y lateral, z vertical, x 0)",

@@ -172,6 +172,7 @@ class RecorderNode(RigNode):
                 self.progress.processed(self.recorded_up_to())
             elif sequence is not None and topic.sequence == "step":
                 sequence.add(round(stamp / self.h_ns), 1)
+                self.progress.processed(self.recorded_up_to())
             elif sequence is not None and route.row_type is not None:
                 message = deserialize_message(data, route.row_type)
                 sequence.add(int(message.step), int(message.rows) - 1)
@@ -213,8 +214,12 @@ class RecorderNode(RigNode):
         self.get_logger().fatal(f"refusing to record: {self.problem}")
 
     def recorded_up_to(self) -> int:
-        """The last step every per-block topic has recorded (its block's steps included)."""
-        return min(s.next for s in self.blocks.values()) - 1
+        """The last step every per-block topic (its block's steps included) and every per-step
+        topic has recorded. The per-step topics count too: they bring coupling_steps messages
+        a block, and the loop takes one message per topic a turn, so they fall behind the
+        others; reported by the per-block topics alone, they overflowed their queue."""
+        last = min(s.next for s in self.blocks.values()) - 1
+        return min([last, *(s.next - 1 for s in self.steps.values())])
 
     def complete(self) -> bool:
         """Every per-block and per-step topic has its last step, the rows cover it, and the

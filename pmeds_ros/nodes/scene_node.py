@@ -18,10 +18,11 @@ from rcl_interfaces.msg import SetParametersResult
 from rclpy.parameter import Parameter
 from visualization_msgs.msg import Marker, MarkerArray
 
+from pmeds_ros.errors import UsageError
 from pmeds_ros.interface.continuity import DataLossError, StepSequence
 from pmeds_ros.interface.convert import values
 from pmeds_ros.interface.scene import Box, body_points, scene_boxes
-from pmeds_ros.interface.topics import FRAME, MARKERS, VEHICLE_STATE, accel_topic
+from pmeds_ros.interface.topics import CREDIT_BLOCKS, FRAME, MARKERS, STEP_DEPTH, VEHICLE_STATE, accel_topic
 from pmeds_ros.nodes.base import ProgressReporter, RigNode, stamp
 from pmeds_ros.nodes.context import load_context
 from pmeds_ros.nodes.runtime import run_node
@@ -55,6 +56,11 @@ class SceneNode(RigNode):
         self.n = vehicle.n_dof
         self.points = {p: vehicle.measuring_points[p] for p in body_points(vehicle.measuring_points)}
         self.pub_markers = self.advertise(MARKERS)
+        if CREDIT_BLOCKS * run.coupling_steps > STEP_DEPTH:  # more in flight than their queues hold
+            raise UsageError(
+                f"scene: run.coupling_steps {run.coupling_steps} lets {CREDIT_BLOCKS * run.coupling_steps} "
+                f"accelerations per point be in flight, more than their queue depth {STEP_DEPTH}"
+            )
         self.pub_accel = {p: self.advertise(accel_topic(p)) for p in self.points}
         self.accel_msg = {p: AccelStamped() for p in self.points}  # reused: publish serialises at once
         for out in self.accel_msg.values():

@@ -121,9 +121,10 @@ def finish(run: subprocess.Popen[str], timeout: float = 300) -> str:
 
 
 def test_a_latched_final_metrics_impostor_fails_the_run_and_is_named(tmp_path: Path) -> None:
-    """The impostor is there before the first step: its latched final report reaches the
+    """The impostor comes while the run goes (paced, so that a short run cannot end before the
+    impostor's process is up: seen under load): its latched final report reaches the
     recorder as soon as it matches."""
-    run, domain = start_run("run.duration=2", "run.settle_time=0.5", "--bag-dir", str(tmp_path), "--name", "a")
+    run, domain = start_run(*RUNNING, "--bag-dir", str(tmp_path), "--name", "a")
     with stranger_process(domain, "final", "impostor"):
         out = finish(run)
     assert run.returncode == 1, out
