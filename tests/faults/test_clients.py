@@ -21,14 +21,13 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-from rosbags.rosbag2 import Reader
 from websockets.exceptions import InvalidStatus
 from websockets.sync.client import ClientConnection, connect
 
 from pmeds_ros.config import CONFIG_DIR
 from pmeds_ros.interface.topics import NAMESPACE, RUN_CONFIG, VEHICLE_STATE
 from pmeds_ros.orchestrator import domain_lock
-from tests.conftest import popen_cli, start_run, stop, wait_for_step
+from tests.conftest import popen_cli, raw_by_topic, start_run, stop, wait_for_step
 
 ROOT = Path(__file__).resolve().parents[2]
 ROS2_PARAM = Path(__file__).resolve().parents[1] / "clients" / "ros2_param.py"
@@ -265,11 +264,8 @@ class Viewer:
 
 
 def bag_messages(bag: Path) -> dict[str, list[bytes]]:
-    out: dict[str, list[bytes]] = defaultdict(list)
-    with Reader(bag) as reader:
-        for connection, _, raw in reader.messages():
-            out[connection.topic].append(bytes(raw))
-    return out
+    """A bag's serialised messages per topic, in time order (conftest.raw_by_topic without the log times)."""
+    return {topic: [raw for _, raw in messages] for topic, messages in raw_by_topic(bag).items()}
 
 
 @pytest.mark.graph

@@ -16,7 +16,6 @@ from pathlib import Path
 
 import pytest
 
-from pmeds_ros.analysis.run_data import compare, load_run, offline_metrics
 from pmeds_ros.bagio import bag_problem
 from pmeds_ros.benchmarks import teardown
 from pmeds_ros.config import DEFAULT_SCENARIO, load_scenario
@@ -32,7 +31,13 @@ from pmeds_ros.dds_profile import (
 from pmeds_ros.interface.topics import RUN_STATUS
 from pmeds_ros.orchestrator import RunError, RunOptions, domain_lease, interrupted, process_stopped, run, run_files
 from tests.conftest import by_topic, cli, node_pid, start_run, wait_for_step
-from tests.orchestrator.test_faults import CAR, LONG_CAR, canonical_messages, reference_car, run_with_paused
+from tests.orchestrator.test_faults import (
+    CAR,
+    LONG_CAR,
+    assert_like_undisturbed,
+    reference_car,
+    run_with_paused,
+)
 
 __all__ = ["reference_car"]  # the fixture, used by name
 
@@ -77,13 +82,7 @@ def test_a_pause_shorter_than_the_stall_timeout_loses_nothing(reference_car: Pat
     code, out, bag = run_with_paused(tmp_path, (paused,), seconds=25.0)
     assert code == 0, out
     assert bag_problem(bag) is None
-    data = load_run(bag)
-    assert compare(offline_metrics(data), data.live_metrics) == 0.0
-    got, expected = canonical_messages(bag), canonical_messages(reference_car)
-    assert set(got) == set(expected)
-    for topic in expected:
-        if topic != RUN_STATUS.path:  # it carries the wall-clock real-time factor
-            assert got[topic] == expected[topic], topic
+    assert_like_undisturbed(bag, reference_car)
 
 
 # ---- a stall ----------------------------------------------------------------------------

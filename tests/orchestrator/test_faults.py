@@ -81,9 +81,15 @@ def test_paused_consumers_lose_nothing(reference_car: Path, tmp_path: Path, paus
     waited = (run_files(bag) / "dynamics.log").read_text()
     assert f"waiting for {CONSUMER_PROGRESS.path}" in waited  # the pause held the run back
     assert bag_problem(bag) is None
+    assert_like_undisturbed(bag, reference_car)
+
+
+def assert_like_undisturbed(bag: Path, reference: Path) -> None:
+    """The live metrics in `bag` equal the offline ones, and its messages the undisturbed
+    `reference` run's, topic by topic (run_status aside)."""
     run = load_run(bag)
     assert compare(offline_metrics(run), run.live_metrics) == 0.0
-    got, expected = canonical_messages(bag), canonical_messages(reference_car)
+    got, expected = canonical_messages(bag), canonical_messages(reference)
     assert set(got) == set(expected)
     for topic in expected:
         if topic != RUN_STATUS.path:  # it carries the wall-clock real-time factor
