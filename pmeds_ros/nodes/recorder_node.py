@@ -171,8 +171,12 @@ class RecorderNode(RigNode):
                 sequence.add(round(stamp / self.h_ns), self.coupling)
                 self.progress.processed(self.recorded_up_to())
             elif sequence is not None and topic.sequence == "step":
-                sequence.add(round(stamp / self.h_ns), 1)
-                self.progress.processed(self.recorded_up_to())
+                step = round(stamp / self.h_ns)
+                sequence.add(step, 1)
+                # every step of every point: the minimum over all topics only where a report
+                # can be due (the recorded step is at most this one)
+                if step >= self.progress.next or step >= self.n_steps:
+                    self.progress.processed(self.recorded_up_to())
             elif sequence is not None and route.row_type is not None:
                 message = deserialize_message(data, route.row_type)
                 sequence.add(int(message.step), int(message.rows) - 1)
