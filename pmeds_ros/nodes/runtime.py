@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import NoReturn
 
 import rclpy
+from rclpy.callback_groups import CallbackGroup
 from rclpy.event_handler import EventHandler
 from rclpy.executors import (
     ConditionReachedException,
@@ -35,6 +36,19 @@ from pmeds_ros.nodes.base import RigNode
 from pmeds_ros.nodes.supervision import PARENT_ENV, die_with_parent
 
 
+class LoopOnly(CallbackGroup):
+    """A callback group that no executor runs: its entities are served by a FastLoop."""
+
+    def can_execute(self, entity: object) -> bool:
+        return False
+
+    def beginning_execution(self, entity: object) -> bool:
+        return False
+
+    def ending_execution(self, entity: object) -> None:
+        pass
+
+
 class FastLoop:
     """Spin a node with its data subscriptions served from a dedicated wait set.
 
@@ -46,7 +60,10 @@ class FastLoop:
     services, timers). Callbacks are the subscriptions' own, whichever path takes the message.
     `events` (the data subscriptions' matched events, `base.PublisherCheck`, which the node
     keeps out of its executor) are served here, before the data: a stranger's match is
-    seen before its first sample is used.
+    seen before its first sample is used. The data subscriptions are this loop's alone
+    while it lives (`LoopOnly`): the node's executor, serving parameters and timers, would
+    otherwise take a sample whose publisher's match this loop has not served yet (seen: a
+    stranger's latched final report recorded while the recorder was starting).
     """
 
     def __init__(
@@ -58,6 +75,11 @@ class FastLoop:
     ):
         self.node = node
         self.subs = list(subscriptions)
+        self.groups = [sub.callback_group for sub in self.subs]  # given back by destroy()
+        self.only = LoopOnly()
+        for sub in self.subs:
+            self.only.add_entity(sub)
+            sub.callback_group = self.only
         self.executor = SingleThreadedExecutor(context=node.context)
         self.executor.add_node(node)
         self.events = list(events)
@@ -112,6 +134,8 @@ class FastLoop:
                 raise error
 
     def destroy(self) -> None:
+        for sub, group in zip(self.subs, self.groups, strict=True):
+            sub.callback_group = group
         self.guard.destroy()
         self.executor.remove_node(self.node)
         self.executor.shutdown(timeout_sec=0.0)

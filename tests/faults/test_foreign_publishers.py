@@ -18,6 +18,7 @@ from pathlib import Path
 import pytest
 
 from pmeds_ros.bagio import bag_problem
+from pmeds_ros.interface.plan import RunPlan
 from pmeds_ros.interface.topics import (
     APPLIED_COMMAND,
     CONTROL_COMMAND,
@@ -27,6 +28,7 @@ from pmeds_ros.interface.topics import (
     UNIT_KINEMATICS,
     Topic,
 )
+from pmeds_ros.orchestrator import domain_lock
 from tests.conftest import by_topic, cli, raw_by_topic, start_run, wait_for_step
 
 pytestmark = pytest.mark.graph  # real node processes: the slow tier
@@ -131,6 +133,67 @@ def test_a_latched_final_metrics_impostor_fails_the_run_and_is_named(tmp_path: P
     assert f"{RIDE_METRICS.path} has a publisher that is not this run's: node /impostor" in out, out
     assert "0.123" not in out  # never its numbers
     assert bag_problem(tmp_path / "a") is not None  # never counted as a complete bag
+
+
+SERVED_FIRST = """
+import sys, time, rclpy
+from pmeds_msgs.msg import RideMetrics
+from pmeds_ros.interface.matching import ForeignPublisherError
+from pmeds_ros.interface.topics import RIDE_METRICS
+from pmeds_ros.nodes.base import RigNode, qos_profile
+from pmeds_ros.nodes.runtime import FastLoop
+rclpy.init(args=["--ros-args", "-p", f"run_plan:={sys.argv[1]}"])
+node = RigNode("recorder")
+taken = []
+sub = node.subscribe(RIDE_METRICS, taken.append)
+impostor = rclpy.create_node("impostor")
+impostor.create_publisher(RideMetrics, RIDE_METRICS.path, qos_profile(RIDE_METRICS.qos)).publish(
+    RideMetrics(final=True, step=999000)
+)
+loop = FastLoop(node, node.data_subscriptions(), events=node.data_events)
+start = time.monotonic()
+while sub.get_publisher_count() < 1 and time.monotonic() - start < 20:
+    time.sleep(0.05)
+time.sleep(1.0)  # the latched sample has arrived by now
+for _ in range(20):
+    loop.serve()  # the node's executor: parameters and timers, never the data
+print("served", len(taken), flush=True)
+try:
+    while time.monotonic() - start < 30:
+        loop.spin_once(0.05)
+except ForeignPublisherError as error:
+    print("failed", error, flush=True)
+print("taken", len(taken), flush=True)
+"""
+
+
+def test_the_nodes_executor_never_takes_a_sample_before_the_loop_has_seen_its_publishers_match(
+    tmp_path: Path,
+) -> None:
+    """A stranger's latched sample that is waiting when the node's executor serves timers
+    and parameters (as during start-up) stays for the fast loop, which serves the match
+    first: the node fails naming the stranger and never takes its sample."""
+    plan = RunPlan((), (RIDE_METRICS,), (), {RIDE_METRICS.name: ("metrics",)})
+    (tmp_path / "plan.yaml").write_text(plan.to_yaml())
+    with domain_lock(None) as domain:
+        env = {**os.environ, "ROS_DOMAIN_ID": str(domain), "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST"}
+        result = subprocess.run(
+            [sys.executable, "-c", SERVED_FIRST, str(tmp_path / "plan.yaml")],
+            capture_output=True,
+            text=True,
+            env=env,
+            timeout=120,
+            check=False,
+            cwd=ROOT,
+        )
+    lines = result.stdout.splitlines()
+    assert lines[:1] == ["served 0"], result.stdout + result.stderr
+    assert any(
+        line.startswith("failed")
+        and f"{RIDE_METRICS.path} has a publisher that is not this run's: node /impostor" in line
+        for line in lines
+    ), result.stdout + result.stderr
+    assert lines[-1:] == ["taken 0"], result.stdout + result.stderr
 
 
 @pytest.fixture(scope="module")
