@@ -7,6 +7,7 @@ Plain Python (no ROS): the physics core raises these classes too. The classes li
 the code that raises them and derive from a base here, which sets the status:
 
 - status 1, `RigError`: `RunError` (orchestrator.py: a run did not start or finish),
+  `LifecycleRequestError` (nodes/base.py: another client changed a node's state mid-run),
   `OutOfTableError` (physics/electromagnetics/force_tables.py: outside the model's range),
   `CommandRejectedError` (physics/control.py), `CommandFailedError`, `OrchestratorGoneError`
 - status 2, `ConfigurationError`: `ConfigError` (config.py), `TrimError`

@@ -29,8 +29,9 @@ from pmeds_ros.bagio import final_metrics
 from pmeds_ros.dds_profile import run_profile
 from pmeds_ros.errors import RigError
 from pmeds_ros.interface import status
+from pmeds_ros.interface.exit_codes import ExitCode
 from pmeds_ros.interface.nodes import NODES, NodeSpec, RunFacts
-from pmeds_ros.interface.plan import PlannedNode, RunPlaces, plan_run
+from pmeds_ros.interface.plan import PlannedNode, RunPlaces, RunPlan, plan_run
 from pmeds_ros.interface.scene import body_points
 from pmeds_ros.interface.topics import VEHICLE_STATE
 from pmeds_ros.nodes.supervision import PARENT_ENV
@@ -154,6 +155,31 @@ class NodeProcess:
     reader: threading.Thread | None = None  # reads the node's stdout to its end
     # the node's last lines that its log could not take (a full disk): `_tail` shows them
     unlogged: deque[str] = field(default_factory=lambda: deque(maxlen=12))
+    finished: int | None = None  # the case's status once the node has cleaned it up (status.Finished)
+
+    def configure(self, spec: PlannedNode, run_dir: Path) -> None:
+        """Start a case: what the node reports is the case's from here on, its log the
+        case's (the last case's lines all came before its Finished)."""
+        self.ready.clear()
+        self.progress, self.progress_count, self.waiting, self.finished = None, 0, None, None
+        self.unlogged.clear()
+        self.log = run_dir / f"{spec.name}.log"
+        self.log.touch()
+        self.send(status.Command("configure", spec.parameters))
+
+    def send(self, command: status.Command) -> None:
+        """A command on the node's stdin; a node that has exited is seen by the watch."""
+        stream = self.process.stdin
+        if stream is not None:
+            with contextlib.suppress(OSError, ValueError):
+                stream.write(command.line())
+                stream.flush()
+
+    def close_input(self) -> None:
+        """End the node's input: between cases it exits at once."""
+        if self.process.stdin is not None:
+            with contextlib.suppress(OSError, ValueError):
+                self.process.stdin.close()
 
 
 @dataclass
@@ -201,28 +227,85 @@ def run(
     scenario: Scenario, resolved: dict[str, Any], options: RunOptions, specs: Sequence[NodeSpec] = NODES
 ) -> RunReport:
     """Run the scenario through the node graph of the table `specs` (interface.nodes: the
-    rig's by default; a caller may add rows) and record it; raises RunError on failure."""
-    tables = load_tables(scenario.electromagnetics)  # build the cache once here, not in every node
-    default = f"{scenario.run.name}-{datetime.now().strftime('%Y%m%d-%H%M%S')}"
-    name = options.name if options.name is not None else default  # '' is refused by check_run, not replaced
-    place = RunPlace(
-        options.bag_dir, name, options.domain_id, options.stall_timeout, options.ready_timeout, options.thin_state
-    )
-    vehicle = check_run(scenario, tables, place)  # its measuring points name the scene's topics
-    bag = options.bag_dir / name
-    run_dir = run_files(bag)
-    if run_dir.exists() and not bag.exists():
-        raise RunError(
-            f"{run_dir} exists already, left by a run of that name that recorded no bag (its node logs are "
-            "there): delete that folder or choose another --name"
+    rig's by default; a caller may add rows) and record it; raises RunError on failure.
+    A graph of its own, closed when the run ends (a `Graph` runs case after case)."""
+    with Graph(options.domain_id) as graph:
+        return graph.run(scenario, resolved, options, specs)
+
+
+class Graph:
+    """A warm graph: the rig's node processes (lifecycle nodes, `nodes.base.RigNode`) in one
+    ROS domain, held for case after case. Each case is a complete, separate run (its own
+    bag, run folder, run_config and metrics): the nodes are configured with its parameters,
+    activated, and cleaned up when it ends, and take the next without a new process. A
+    case that fails or is interrupted stops every process, and the next case starts new
+    ones; so does a case that needs other nodes, another discovery range or stall timeout
+    (the DDS lease). Use as a context manager: leaving it stops the processes and frees
+    the domain."""
+
+    def __init__(self, domain_id: int | None = None) -> None:
+        self.requested = domain_id
+        self.stack = contextlib.ExitStack()
+        self.lease: DomainLease | None = None
+        self.nodes: list[NodeProcess] = []
+        self.shape: tuple[Any, ...] = ()  # what the processes were started for (`_shape`)
+        self.started = 0  # graphs started (processes started once per graph)
+
+    def __enter__(self) -> Graph:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    @property
+    def warm(self) -> bool:
+        return bool(self.nodes) and all(n.process.poll() is None for n in self.nodes)
+
+    def close(self) -> None:
+        """Stop the processes (end of input: each exits at once between cases) and free the domain."""
+        self.stop()
+        self.stack.close()
+        self.lease = None
+
+    def stop(self) -> None:
+        if self.nodes:
+            for node in self.nodes:
+                node.close_input()
+            _stop(self.nodes)
+            _drain(self.nodes, 5.0)
+        self.nodes = []
+
+    def domain(self) -> DomainLease:
+        if self.lease is None:
+            self.lease = self.stack.enter_context(domain_lease(self.requested))
+        return self.lease
+
+    def run(
+        self, scenario: Scenario, resolved: dict[str, Any], options: RunOptions, specs: Sequence[NodeSpec] = NODES
+    ) -> RunReport:
+        """Run one case (what `run` does), on this graph's processes when they fit it."""
+        tables = load_tables(scenario.electromagnetics)  # build the cache once here, not in every node
+        default = f"{scenario.run.name}-{datetime.now().strftime('%Y%m%d-%H%M%S')}"
+        name = options.name if options.name is not None else default  # '' is refused by check_run, not replaced
+        if self.requested is not None and options.domain_id not in (None, self.requested):
+            raise RunError(f"this graph runs in ROS domain {self.requested}, not {options.domain_id}")
+        place = RunPlace(
+            options.bag_dir, name, options.domain_id, options.stall_timeout, options.ready_timeout, options.thin_state
         )
-    for folder in (bag, run_dir):
-        if folder.exists():
-            raise RunError(f"{folder} exists already; choose another --name")
-    options.bag_dir.mkdir(parents=True, exist_ok=True)
-    try:
-        with domain_lease(options.domain_id) as lease:
-            domain = lease.domain
+        vehicle = check_run(scenario, tables, place)  # its measuring points name the scene's topics
+        bag = options.bag_dir / name
+        run_dir = run_files(bag)
+        if run_dir.exists() and not bag.exists():
+            raise RunError(
+                f"{run_dir} exists already, left by a run of that name that recorded no bag (its node logs are "
+                "there): delete that folder or choose another --name"
+            )
+        for folder in (bag, run_dir):
+            if folder.exists():
+                raise RunError(f"{folder} exists already; choose another --name")
+        options.bag_dir.mkdir(parents=True, exist_ok=True)
+        try:
+            domain = self.domain().domain
             if not options.quiet:
                 print(
                     f"ROS_DOMAIN_ID={domain}, discovery {options.discovery_range}; watch with: "
@@ -235,41 +318,82 @@ def run(
             places = RunPlaces(scenario_file, run_dir / "plan.yaml", bag, name)
             plan = plan_run(specs, options, places, RunFacts(tuple(body_points(vehicle.measuring_points))))
             places.plan_file.write_text(plan.to_yaml())
-            profile = run_profile(run_dir, options.stall_timeout, os.environ, Path.cwd())  # the participant lease
-            if profile.note and not options.quiet:
-                print(profile.note, flush=True)
-            env = {**node_environment(domain, options.discovery_range), **profile.env}
             start = time.perf_counter()
-            nodes = [_start(n, env, run_dir, lease.fd) for n in plan.nodes]
+            shape = _shape(plan, options)
+            if not self.warm or shape != self.shape:
+                self.stop()
+                self.start(plan, options, run_dir)
+                self.shape = shape
+            nodes = self.nodes
             try:
+                for spec in plan.nodes:
+                    _named(nodes, spec.name).configure(spec, run_dir)
                 _wait_ready(nodes, options.ready_timeout, scenario.run.controller == "lockstep", domain)
-                _named(nodes, watch.DYNAMICS).process.send_signal(signal.SIGUSR1)
+                for node in sorted(nodes, key=lambda n: n.name == watch.DYNAMICS):  # the dynamics last: it steps
+                    node.send(status.Command("activate"))
                 _watch(nodes, scenario, options)
                 _wait_recorder(nodes, 30.0)
             except BaseException:
                 _stop(nodes)
+                self.nodes = []
                 raise
-            _stop(nodes)
+            self.end_case(nodes)
             wall = time.perf_counter() - start
-            _drain(nodes, 5.0)
-    except KeyboardInterrupt as exc:  # Ctrl-C, SIGTERM, SIGHUP: the nodes are stopped
-        if isinstance(exc, RunInterrupted):
-            raise
-        raise RunInterrupted(bag) from None
-    peak_rss = {n.name: n.peak_rss for n in nodes}
-    try:
-        metrics = final_metrics(bag)
-    except ValueError as exc:
-        raise RunError(str(exc)) from None
-    if not metrics:
-        raise RunError(f"{bag}: no final ride metrics for the run's last step")
-    return RunReport(
-        bag=bag,
-        domain_id=domain,
-        wall_time=wall,
-        metrics=metrics,
-        peak_rss=peak_rss,
-        measuring_points=vehicle.measuring_points,
+        except KeyboardInterrupt as exc:  # Ctrl-C, SIGTERM, SIGHUP: the nodes are stopped
+            self.nodes = []
+            if isinstance(exc, RunInterrupted):
+                raise
+            raise RunInterrupted(bag) from None
+        peak_rss = {n.name: n.peak_rss for n in nodes}
+        try:
+            metrics = final_metrics(bag)
+        except ValueError as exc:
+            raise RunError(str(exc)) from None
+        if not metrics:
+            raise RunError(f"{bag}: no final ride metrics for the run's last step")
+        return RunReport(
+            bag=bag,
+            domain_id=domain,
+            wall_time=wall,
+            metrics=metrics,
+            peak_rss=peak_rss,
+            measuring_points=vehicle.measuring_points,
+        )
+
+    def start(self, plan: RunPlan, options: RunOptions, run_dir: Path) -> None:
+        """Start the plan's node processes, each waiting for its first case."""
+        lease = self.domain()
+        profile = run_profile(run_dir, options.stall_timeout, os.environ, Path.cwd())  # the participant lease
+        if profile.note and not options.quiet:
+            print(profile.note, flush=True)
+        env = {**node_environment(lease.domain, options.discovery_range), **profile.env, status.CASES_ENV: "1"}
+        self.nodes = [_start(n, env, run_dir, lease.fd) for n in plan.nodes]
+        self.started += 1
+
+    def end_case(self, nodes: list[NodeProcess]) -> None:
+        """The run is over (the recorder has closed its bag): stop the nodes that run until
+        stopped, and wait until every node has cleaned its case up. A node that fails to,
+        or ends its process, leaves the graph cold: the next case starts new processes."""
+        for node in nodes:
+            if node.finished is None and node.process.poll() is None:
+                node.send(status.Command("stop"))
+        deadline = time.monotonic() + RECORDER_STOP_TIMEOUT
+        while time.monotonic() < deadline:
+            if all(n.finished is not None or n.process.poll() is not None for n in nodes):
+                break
+            time.sleep(0.01)
+        if not all(n.finished == ExitCode.OK and n.process.poll() is None for n in nodes):
+            _stop(nodes)
+            self.nodes = []
+
+
+def _shape(plan: RunPlan, options: RunOptions) -> tuple[Any, ...]:
+    """What a graph's processes are started for: the same nodes (names, modules, nice
+    values), discovery range and DDS lease (from the stall timeout)."""
+    return (
+        tuple((n.name, n.module, n.niceness) for n in plan.nodes),
+        options.discovery_range,
+        options.stall_timeout,
     )
 
 
@@ -291,9 +415,8 @@ def node_environment(domain: int, discovery_range: str) -> dict[str, str]:
 
 
 def _start(spec: PlannedNode, env: dict[str, str], run_dir: Path, lock_fd: int) -> NodeProcess:
-    args = [sys.executable, "-m", spec.module, "--ros-args"]
-    for key, value in spec.parameters.items():
-        args += ["-p", f"{key}:={value}"]
+    """A node process that takes its cases from its stdin (`NodeProcess.configure`)."""
+    args = [sys.executable, "-m", spec.module]
     log = run_dir / f"{spec.name}.log"
     log.touch()
     # stderr joins stdout: every line goes through the reader, which logs it or, where the
@@ -303,7 +426,7 @@ def _start(spec: PlannedNode, env: dict[str, str], run_dir: Path, lock_fd: int) 
         args,
         stdout=subprocess.PIPE,
         stderr=subprocess.STDOUT,
-        stdin=subprocess.DEVNULL,
+        stdin=subprocess.PIPE,
         text=True,
         env={**env, PARENT_ENV: str(os.getpid())},  # the node stops when this process dies
         pass_fds=(lock_fd,),  # the domain stays locked while the node lives
@@ -334,6 +457,8 @@ def _read_stdout(node: NodeProcess, stream: IO[str] | None) -> None:
         report = status.parse(line)
         if isinstance(report, status.Ready):
             node.ready.set()
+        elif isinstance(report, status.Finished):
+            node.finished = report.code
         elif isinstance(report, status.Progress):
             node.progress = report
             node.progress_count += 1
@@ -382,6 +507,8 @@ def _failed(node: NodeProcess) -> str:
 def observe(node: NodeProcess) -> watch.Observed:
     """What the orchestrator sees of a node process now (polls it)."""
     code = node.process.poll()
+    if code is None:
+        code = node.finished  # the node has ended its case (its process takes the next)
     return watch.Observed(
         node.name,
         code,

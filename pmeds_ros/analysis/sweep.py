@@ -9,6 +9,7 @@ counts; the scheduler runs the case again on another worker."""
 
 from __future__ import annotations
 
+import atexit
 import fcntl
 import itertools
 import os
@@ -26,8 +27,7 @@ from distributed import Client, as_completed
 from pmeds_ros.analysis.point_rows import role_columns
 from pmeds_ros.bagio import bag_complete, bag_problem, final_metrics
 from pmeds_ros.config import apply_override, load_scenario, read_yaml, validate
-from pmeds_ros.orchestrator import RunOptions, run_files
-from pmeds_ros.orchestrator import run as run_graph
+from pmeds_ros.orchestrator import Graph, RunOptions, run_files
 from pmeds_ros.physics.electromagnetics.force_tables import load_tables
 from pmeds_ros.physics.simulation.block_step import build_vehicle
 
@@ -118,14 +118,26 @@ class CaseResult:
     pid: int  # the worker's process
 
 
+_GRAPH: list[Graph] = []  # the worker process's warm graph, made by its first case
+
+
+def worker_graph() -> Graph:
+    """This worker process's warm graph (`orchestrator.Graph`): its node processes run
+    every case the worker gets, each a complete run of its own; closed when the process exits."""
+    if not _GRAPH:
+        _GRAPH.append(Graph())
+        atexit.register(_GRAPH[0].close)
+    return _GRAPH[0]
+
+
 def run_one(run: SweepRun, bag_dir: Path) -> CaseResult:
-    """Run one case through the graph (on a worker) into an attempt folder, then move its
+    """Run one case through the worker's warm graph into an attempt folder, then move its
     complete bag (and its .run files) to the case's name. A case found complete is left
     alone: another attempt finished it first."""
     scenario, resolved = load_scenario(run.scenario, list(run.overrides))
     attempt = bag_dir / ATTEMPTS / f"{run.name}-{socket.gethostname()}-{os.getpid()}-{uuid.uuid4().hex[:8]}"
     attempt.mkdir(parents=True)
-    report = run_graph(scenario, resolved, RunOptions(bag_dir=attempt, name=run.name, quiet=True))
+    report = worker_graph().run(scenario, resolved, RunOptions(bag_dir=attempt, name=run.name, quiet=True))
     problem = bag_problem(attempt / run.name)
     if problem is not None:
         raise RuntimeError(problem)

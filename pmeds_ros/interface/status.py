@@ -1,12 +1,15 @@
 """Status lines from a node process to the orchestrator, on the node's stdout.
 
 Each line is `PMEDS <json>` with a `kind`: `ready` (the node's topics are connected),
-`progress` (simulated time and real-time factor), `waiting` (what a block waits for) or
-`peak_rss` (the process's peak resident memory, printed as it exits). Anything else on
+`progress` (simulated time and real-time factor), `waiting` (what a block waits for),
+`peak_rss` (the process's peak resident memory, printed as it exits and after each case)
+or `finished` (the node's case ended with status OK and was cleaned up: it takes the next). Anything else on
 stdout is ignored, and so is a line that does not match its kind exactly: the same keys
 and the declared type of every value (an int for an int, finite numbers). The orchestrator
 does not join the ROS graph, so it cannot be seen by, or disturb, the run's discovery;
-stdout is its one channel.
+stdout is its one channel from the nodes, and each node's stdin the one to them: a
+`Command` a line (configure a case with its parameters, activate it, stop it once the run
+is over), JSON too.
 """
 
 from __future__ import annotations
@@ -19,6 +22,7 @@ from pathlib import Path
 from typing import Any, Literal
 
 PREFIX = "PMEDS "
+CASES_ENV = "PMEDS_ROS_CASES"  # set by the orchestrator: a node process takes its cases from stdin
 
 
 @dataclass(frozen=True)
@@ -53,8 +57,51 @@ class PeakRss:
             raise ValueError(f"peak RSS must be > 0 bytes, got {self.rss}")
 
 
-Status = Ready | Progress | Waiting | PeakRss
-_KINDS: dict[str, type[Any]] = {"ready": Ready, "progress": Progress, "waiting": Waiting, "peak_rss": PeakRss}
+@dataclass(frozen=True)
+class Finished:
+    code: int  # the case's exit status (always OK: another status ends the process with it)
+    kind: Literal["finished"] = "finished"
+
+
+Status = Ready | Progress | Waiting | PeakRss | Finished
+_KINDS: dict[str, type[Any]] = {
+    "ready": Ready,
+    "progress": Progress,
+    "waiting": Waiting,
+    "peak_rss": PeakRss,
+    "finished": Finished,
+}
+ACTIONS = ("configure", "activate", "stop")
+
+
+@dataclass(frozen=True)
+class Command:
+    """The orchestrator's command to a node process: `configure` a case (`parameters`: name
+    -> value as `-p name:=value` spells it), `activate` it, or `stop` it (the run is over)."""
+
+    action: str
+    parameters: dict[str, str] = dataclasses.field(default_factory=dict)
+
+    def line(self) -> str:
+        return json.dumps({"action": self.action, "parameters": self.parameters}) + "\n"
+
+
+def parse_command(text: str) -> Command | None:
+    """The command a line carries, or None for anything else."""
+    try:
+        data = json.loads(text)
+    except ValueError:
+        return None
+    if not isinstance(data, dict) or data.get("action") not in ACTIONS:
+        return None
+    parameters = data.get("parameters", {})
+    if not isinstance(parameters, dict) or not all(
+        isinstance(k, str) and isinstance(v, str) for k, v in parameters.items()
+    ):
+        return None
+    return Command(str(data["action"]), dict(parameters))
+
+
 # the JSON values a field of each annotated type accepts (bool is an int to Python: refused)
 _ACCEPTS: dict[str, tuple[type, ...]] = {"str": (str,), "int": (int,), "float": (int, float)}
 

@@ -17,7 +17,7 @@ from collections.abc import Callable, Sequence
 from typing import Any, cast
 
 from builtin_interfaces.msg import Time
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.event_handler import (
     EventHandler,
@@ -26,7 +26,7 @@ from rclpy.event_handler import (
     SubscriptionEventCallbacks,
 )
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
-from rclpy.node import Node
+from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
 from rclpy.parameter import Parameter
 from rclpy.publisher import Publisher
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -46,6 +46,13 @@ from pmeds_ros.interface.matching import (
 from pmeds_ros.interface.plan import read_plan
 from pmeds_ros.interface.status import Ready, report
 from pmeds_ros.interface.topics import CONSUMER_PROGRESS, FRAME, NAMESPACE, OPEN, PROGRESS_BLOCKS, Qos, Topic
+
+
+class LifecycleRequestError(RigError):
+    """Another ROS client changed a node's lifecycle state while its case ran."""
+
+    kind = "lifecycle request"
+
 
 NAMING_TIME = 10.0  # s wall: how long a new publisher's node may stay unknown to the graph
 
@@ -83,50 +90,158 @@ def connected(publishers: Sequence[tuple[Publisher, int]], subscriptions: Sequen
     )
 
 
-class RigNode(Node):
-    """A node of the rig, in the rig's namespace (topics.NAMESPACE), with the common read-only
-    parameters `scenario` (the resolved scenario YAML it runs), `run_plan` (the run plan
-    YAML, `interface.plan`: each publisher waits until every node the plan names as a
-    subscriber of its topic is matched), `graph` (the run's nodes: without a plan, each
-    publisher waits for those of them that subscribe to its topic by the topic table) and
-    `expected_subscribers` (the minimum without either)."""
+class RigNode(LifecycleNode):
+    """A node of the rig, in the rig's namespace (topics.NAMESPACE): a ROS 2 managed
+    (lifecycle) node that runs one case after another in one process.
+
+    Configure builds a case (`setup`, each node's own: its scenario, tables, publishers,
+    subscriptions and timers, from the case's parameters), activate runs it (the dynamics
+    starts stepping), and once the case is over the runtime deactivates and cleans it up:
+    every entity the case made is destroyed and its parameters forgotten, so the next case
+    starts from nothing the last one left (`runtime.run_node` drives the transitions; its
+    states and transition events are the ROS tools' `lifecycle_msgs` ones). A transition
+    that another ROS client requests while a case runs fails the case, named.
+
+    The common read-only parameters of a case: `scenario` (the resolved scenario YAML it
+    runs), `run_plan` (the run plan YAML, `interface.plan`: each publisher waits until every
+    node the plan names as a subscriber of its topic is matched), `graph` (the run's nodes:
+    without a plan, each publisher waits for those of them that subscribe to its topic by
+    the topic table) and `expected_subscribers` (the minimum without either). A case's
+    parameter values are the start-up ones (`-p`) with the case's own over them."""
 
     def __init__(self, name: str, *, use_sim_time: bool = False) -> None:
         overrides = [Parameter("use_sim_time", value=True)] if use_sim_time else []
         super().__init__(name, namespace=NAMESPACE, parameter_overrides=overrides)
         self.doubles: set[str] = set()  # floating-point parameters: an integer value is taken as its float
         self.add_pre_set_parameters_callback(self.integers_as_doubles)
+        self.startup: dict[str, Parameter] = dict(self._parameter_overrides)  # -p values: every case's base
+        self.case: dict[str, Parameter] = {}  # the next case's own values (runtime: the orchestrator's)
+        self.error: RigError | None = None  # a failure inside a transition, raised by the runtime
+        self.transitioning = False  # the runtime's own transition (another client's fails the case)
+        self.in_case = False  # configured for a case that has not ended
+        self.standing = self.entity_ids()  # the node's own services and publishers: kept across cases
+        self.case_parameters: list[str] = []
+        self.case_callbacks: list[Callable[[list[Parameter]], SetParametersResult]] = []
+        self.new_case()
+
+    def new_case(self) -> None:
+        """The common state of a case, empty."""
         self.data: list[Subscription] = []
         self.data_events: list[EventHandler] = []  # served by the fast loop, before the data
-        self.scenario_path = str(self.parameter("scenario", "", "the resolved scenario YAML this node runs"))
-        self.expected_subscribers = int(
-            self.parameter("expected_subscribers", 1, "subscribers per publisher without `graph`", lo=0, hi=64)
-        )
-        graph = str(self.parameter("graph", "", "the run's nodes, comma-separated (see interface.topics)"))
-        self.graph = tuple(n for n in graph.split(",") if n)
-        plan = str(self.parameter("run_plan", "", "the run plan YAML (interface.plan): the run's nodes and topics"))
-        self.plan = read_plan(plan) if plan else None
         self.topic_of: dict[Publisher, Topic] = {}
         self.refusing = False  # a stranger publishes a consumed topic: take no more data
 
     # ---- the contract with runtime.run_node -----------------------------------------------
+    def setup(self) -> None:
+        """Build the case from its parameters (each node's own); raise a RigError to fail."""
+
     def data_subscriptions(self) -> list[Subscription]:
         """Subscriptions served by the fast loop (those made with `subscribe`)."""
         return self.data
 
     def finished(self) -> bool:
-        """True once the node's work is done and it may exit."""
+        """True once the node's work in the case is done."""
         return False
 
+    def wants_activation(self) -> bool:
+        """Whether the runtime activates the configured node by itself when no orchestrator
+        drives it (the dynamics: its `autostart`)."""
+        return True
+
     def on_exit(self, interrupted: bool) -> int:
-        """The process's exit status, called once as it stops."""
+        """The case's exit status, called once as it ends (`interrupted`: by SIGINT, or the
+        orchestrator's stop once the run is over); 0 lets the process take the next case."""
         return int(ExitCode.INTERRUPTED if interrupted else ExitCode.OK)
 
-    def on_error(self, error: RigError) -> None:
+    def report_failure(self, error: RigError) -> None:
         """Say why the node stops on `error` (`run_node` then exits with the error class's
         status, without `on_exit`): a fatal log line; a node that reports its state on a
         topic reports the failure there too."""
         self.get_logger().fatal(str(error))
+
+    # ---- lifecycle transitions ----------------------------------------------------------
+    def on_configure(self, state: LifecycleState) -> TransitionCallbackReturn:
+        self.new_case()
+        self._parameter_overrides = {**self.startup, **self.case}
+        try:
+            self.scenario_path = str(self.parameter("scenario", "", "the resolved scenario YAML this node runs"))
+            self.expected_subscribers = int(
+                self.parameter("expected_subscribers", 1, "subscribers per publisher without `graph`", lo=0, hi=64)
+            )
+            graph = str(self.parameter("graph", "", "the run's nodes, comma-separated (see interface.topics)"))
+            self.graph = tuple(n for n in graph.split(",") if n)
+            plan = str(self.parameter("run_plan", "", "the run plan YAML (interface.plan): the run's nodes and topics"))
+            self.plan = read_plan(plan) if plan else None
+            self.in_case = True
+            self.setup()
+        except RigError as exc:
+            self.error = exc
+            return TransitionCallbackReturn.FAILURE
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_activate(self, state: LifecycleState) -> TransitionCallbackReturn:
+        return self.outside("activate") or self.activated()
+
+    def activated(self) -> TransitionCallbackReturn:
+        """The case runs (the dynamics starts stepping once connected)."""
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_deactivate(self, state: LifecycleState) -> TransitionCallbackReturn:
+        return self.outside("deactivate") or TransitionCallbackReturn.SUCCESS
+
+    def on_cleanup(self, state: LifecycleState) -> TransitionCallbackReturn:
+        if self.outside("cleanup"):
+            return TransitionCallbackReturn.FAILURE
+        self.end_case()
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_shutdown(self, state: LifecycleState) -> TransitionCallbackReturn:
+        return self.outside("shutdown") or TransitionCallbackReturn.SUCCESS
+
+    def outside(self, transition: str) -> TransitionCallbackReturn | None:
+        """A transition another ROS client asked for while a case runs fails the case (its
+        run would go on without this node, or with a half-built one): the runtime raises
+        `error`. Between cases it is refused. None for the runtime's own."""
+        if self.transitioning:
+            return None
+        if self.in_case and self.error is None:
+            self.error = LifecycleRequestError(
+                f"{self.get_name()}: another ROS client requested the lifecycle transition {transition} "
+                "during the run; the run stops"
+            )
+        return TransitionCallbackReturn.FAILURE
+
+    def entity_ids(self) -> set[int]:
+        groups = (self.publishers, self.subscriptions, self.timers, self.clients, self.services, self.guards)
+        return {id(e) for group in groups for e in group}
+
+    def end_case(self) -> None:
+        """Destroy every entity the case made, forget its parameters and their callbacks."""
+        for handler in self.data_events:  # destroying a subscription removes its handlers from the waitables
+            self.add_waitable(handler)
+        self.data_events.clear()
+        for sub in [s for s in self.subscriptions if id(s) not in self.standing]:
+            self.destroy_subscription(sub)
+        for pub in [p for p in self.publishers if id(p) not in self.standing]:
+            self.destroy_publisher(pub)
+        for timer in [t for t in self.timers if id(t) not in self.standing]:
+            self.destroy_timer(timer)
+        for client in [c for c in self.clients if id(c) not in self.standing]:
+            self.destroy_client(client)
+        for callback in self.case_callbacks:
+            self.remove_on_set_parameters_callback(callback)
+        self.case_callbacks.clear()
+        for name in self.case_parameters:  # read-only ones cannot be undeclared through rclpy's API
+            self._parameters.pop(name, None)
+            self._descriptors.pop(name, None)
+        self.case_parameters.clear()
+        self.new_case()
+        self.in_case = False
+
+    def on_parameters_set(self, callback: Callable[[list[Parameter]], SetParametersResult]) -> None:
+        """rclpy's `add_on_set_parameters_callback` for the case: removed when it ends."""
+        self.case_callbacks.append(callback)
+        self.add_on_set_parameters_callback(callback)
 
     # ---- helpers ------------------------------------------------------------------------------
     def parameter(
@@ -157,6 +272,7 @@ class RigNode(Node):
                 descriptor.floating_point_range = [FloatingPointRange(from_value=float(lo), to_value=float(hi))]
         try:
             value = self.declare_parameter(name, default, descriptor).value
+            self.case_parameters.append(name)
         except (InvalidParameterTypeException, InvalidParameterValueException) as exc:  # a bad start-up value
             raise UsageError(f"{self.get_name()}: parameter {name}: {exc.args[0]}") from None
         if (lo is not None and value < lo) or (hi is not None and value > hi):
@@ -234,7 +350,7 @@ class RigNode(Node):
 
     def on_foreign(self, error: ForeignPublisherError) -> None:
         """A stranger publishes a topic this node consumes (`error` names both): fail with it
-        (`run_node` then exits with its status after `on_error`). The recorder overrides
+        (`run_node` then exits with its status after `report_failure`). The recorder overrides
         this: it closes the bag marked incomplete."""
         raise error
 

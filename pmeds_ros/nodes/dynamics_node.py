@@ -9,8 +9,10 @@ the block's steps, after applied_command: the command it held over the block, em
 one (recorded, so the bag has every command that acted, whoever sent it and however
 briefly its publisher lived). It publishes run_config (transient local) and run_status.
 
-Stepping starts once the node's topics are connected and it is told to start: at once
-with `autostart:=true`, else on SIGUSR1 (what the orchestrator sends when every node is up).
+Stepping starts once the node's topics are connected and it is active: the orchestrator
+activates it (a lifecycle transition) when every node is up; without an orchestrator the
+runtime activates it at once with `autostart:=true`, else on SIGUSR1 or `autostart` set to
+true.
 """
 
 from __future__ import annotations
@@ -33,6 +35,7 @@ from pmeds_msgs.msg import (
     VehicleState,
 )
 from rcl_interfaces.msg import SetParametersResult
+from rclpy.lifecycle import TransitionCallbackReturn
 from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
 
@@ -70,6 +73,8 @@ ACK_WAIT = 20.0  # s the finished node waits for its subscribers' acknowledgemen
 class DynamicsNode(RigNode):
     def __init__(self) -> None:
         super().__init__("dynamics")
+
+    def setup(self) -> None:
         self.rate = float(
             self.parameter(
                 "rate",
@@ -91,7 +96,7 @@ class DynamicsNode(RigNode):
         self.started = False
         self.done_at: float | None = None  # monotonic s at the run's last block
         self.pace_step, self.pace_wall = 0, time.perf_counter()  # pacing counts from here (rate changes)
-        self.add_on_set_parameters_callback(self.on_set_parameters)
+        self.on_parameters_set(self.on_set_parameters)
         self.run_name = str(self.parameter("run_name", "run", "the run's name, in run_config"))
         consumers = str(self.parameter("consumers", "", "comma-separated consumers to wait for (flow control)"))
         self.consumers = tuple(c for c in consumers.split(",") if c)
@@ -158,7 +163,7 @@ class DynamicsNode(RigNode):
     def on_exit(self, interrupted: bool) -> int:
         return int(ExitCode.INTERRUPTED) if interrupted else self.exit_code
 
-    def on_error(self, error: RigError) -> None:
+    def report_failure(self, error: RigError) -> None:
         """A fatal log line and the FAILED run status with the error's message (`run_node`
         then exits with the error class's status)."""
         self.get_logger().fatal(str(error))
@@ -167,6 +172,14 @@ class DynamicsNode(RigNode):
     # ---- start-up ---------------------------------------------------------------------
     def request_start(self, *_: object) -> None:
         self.start_requested = True
+
+    def wants_activation(self) -> bool:
+        return self.start_requested
+
+    def activated(self) -> TransitionCallbackReturn:
+        """Activation starts the run (once every topic is connected)."""
+        self.start_requested = True
+        return TransitionCallbackReturn.SUCCESS
 
     def on_set_parameters(self, params: list[Parameter]) -> SetParametersResult:
         """`rate` re-paces the run from the current step; `autostart` true starts a waiting
@@ -261,7 +274,7 @@ class DynamicsNode(RigNode):
             wait = self.lockstep.check()
         except CommandTimeoutError:
             report(Waiting(CONTROL_COMMAND.path, self.lockstep.step, self.lockstep.command_timeout))
-            raise  # exit status 4 (run_node), after the FAILED status (on_error)
+            raise  # exit status 4 (run_node), after the FAILED status (report_failure)
         if wait is not None:
             what = wait.topic.path
             slowest = self.lockstep.slowest() if wait.topic is CONSUMER_PROGRESS else None
@@ -308,7 +321,7 @@ class DynamicsNode(RigNode):
         state.gap = pack(b.gap)
         self.pub_state.publish(state)  # the event's block too: the bag ends with the event's step
         if b.event is not None:
-            raise b.event  # exit status 3 (run_node), after the FAILED status (on_error)
+            raise b.event  # exit status 3 (run_node), after the FAILED status (report_failure)
         if k >= self.next_status:
             self.next_status += self.status_every
             self.publish_status(RunStatus.RUNNING, "")

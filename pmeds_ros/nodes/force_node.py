@@ -29,6 +29,8 @@ from pmeds_ros.physics.vehicles.vehicle import Kinematics
 class ForceNode(RigNode):
     def __init__(self) -> None:
         super().__init__("forces")
+
+    def setup(self) -> None:
         self.ctx = load_context(self.get_name(), self.scenario_path)
         self.speed = float(self.ctx.scenario.run.speed)
         self.pub = self.advertise(MAGNET_FORCES)

@@ -86,6 +86,8 @@ class Route:
 class RecorderNode(RigNode):
     def __init__(self) -> None:
         super().__init__("recorder")
+
+    def setup(self) -> None:
         bag = Path(str(self.parameter("bag", "", "the bag folder to write (must not exist yet)")))
         if not str(bag) or bag.exists():
             raise UsageError(f"recorder: parameter bag must name a folder that does not exist yet, got {bag}")

@@ -6,15 +6,18 @@ from __future__ import annotations
 import contextlib
 import cProfile
 import os
+import queue
 import signal
 import sys
 import threading
 import time
 from collections.abc import Callable, Sequence
+from enum import Enum
 from pathlib import Path
-from typing import NoReturn
+from typing import IO, NoReturn
 
 import rclpy
+from rcl_interfaces.msg import Parameter as ParameterMsg
 from rclpy.callback_groups import CallbackGroup
 from rclpy.event_handler import EventHandler
 from rclpy.executors import (
@@ -26,12 +29,13 @@ from rclpy.executors import (
 )
 from rclpy.impl.implementation_singleton import rclpy_implementation
 from rclpy.node import Node
+from rclpy.parameter import Parameter, get_parameter_value
 from rclpy.signals import SignalHandlerGuardCondition
 from rclpy.subscription import Subscription
 
 from pmeds_ros.errors import RigError
 from pmeds_ros.interface.exit_codes import ExitCode
-from pmeds_ros.interface.status import PeakRss, peak_rss, report
+from pmeds_ros.interface.status import CASES_ENV, Command, Finished, PeakRss, parse_command, peak_rss, report
 from pmeds_ros.nodes.base import RigNode
 from pmeds_ros.nodes.supervision import PARENT_ENV, die_with_parent
 
@@ -141,17 +145,151 @@ class FastLoop:
         self.executor.shutdown(timeout_sec=0.0)
 
 
-def spin(node: RigNode) -> bool:
-    """Run `node` with a FastLoop until SIGINT, shutdown or `node.finished()`; False when
-    SIGINT ended it."""
+class Commands:
+    """The orchestrator's commands to a node process, one JSON object a line on stdin
+    (`interface.status.Command`), read by a thread of their own; end of input (None) means
+    the orchestrator closed the graph, or died."""
+
+    def __init__(self, stream: IO[str]) -> None:
+        self.queue: queue.SimpleQueue[Command | None] = queue.SimpleQueue()
+        self.ended = False
+        self.thread = threading.Thread(target=self.read, args=(stream,), daemon=True)
+        self.thread.start()
+
+    def read(self, stream: IO[str]) -> None:
+        with contextlib.suppress(OSError, ValueError):
+            for line in stream:
+                command = parse_command(line)
+                if command is not None:
+                    self.queue.put(command)
+        self.queue.put(None)
+
+    def next(self) -> Command | None:
+        """The next command, None if none is waiting; `ended` once the input has ended."""
+        try:
+            command = self.queue.get_nowait()
+        except queue.Empty:
+            return None
+        self.ended |= command is None
+        return command
+
+
+class CaseEnd(Enum):
+    FINISHED = "finished"  # the node's work is done (`finished()`)
+    STOPPED = "stopped"  # the orchestrator ended the case: the run is over
+    INTERRUPTED = "interrupted"  # SIGINT, or the orchestrator's input ended mid-case
+
+
+def transition(node: RigNode, trigger: Callable[[], object]) -> None:
+    """One of the runtime's own lifecycle transitions; a RigError inside it is raised here."""
+    node.transitioning = True
+    try:
+        trigger()
+    finally:
+        node.transitioning = False
+    if node.error is not None:
+        raise node.error
+
+
+def state_of(node: RigNode) -> str:
+    return str(node._state_machine.current_state[1])
+
+
+def run_case(node: RigNode, commands: Commands | None) -> CaseEnd:
+    """Run the configured node's case with a FastLoop until it has finished, is stopped
+    or SIGINT comes. Without `commands` (no orchestrator) the node activates itself when
+    it wants to (`wants_activation`); with them, on the orchestrator's activate."""
     loop = FastLoop(node, node.data_subscriptions(), events=node.data_events)
     try:
         while rclpy.ok() and not node.finished():
+            if node.error is not None:  # a transition another client asked for
+                raise node.error
+            if commands is None:
+                if state_of(node) == "inactive" and node.wants_activation():
+                    transition(node, node.trigger_activate)
+            else:
+                command = commands.next()
+                if commands.ended:
+                    return CaseEnd.INTERRUPTED
+                if command is not None and command.action == "activate":
+                    transition(node, node.trigger_activate)
+                elif command is not None and command.action == "stop":
+                    return CaseEnd.STOPPED
             if not loop.spin_once(0.05):
-                return False
-        return True
+                return CaseEnd.INTERRUPTED
+        return CaseEnd.FINISHED if rclpy.ok() else CaseEnd.INTERRUPTED
     finally:
         loop.destroy()
+
+
+def idle(node: RigNode, commands: Commands) -> Command | CaseEnd | None:
+    """Between cases: serve the node's services until the orchestrator's next command
+    (None: its input ended; INTERRUPTED: SIGINT)."""
+    loop = FastLoop(node, [])
+    try:
+        while rclpy.ok():
+            command = commands.next()
+            if command is not None or commands.ended:
+                return command
+            if not loop.spin_once(0.05):
+                return CaseEnd.INTERRUPTED
+        return CaseEnd.INTERRUPTED
+    finally:
+        loop.destroy()
+
+
+def configure(node: RigNode, parameters: dict[str, str]) -> None:
+    """Configure the node for a case with these parameter values (as `-p` spells them)."""
+    node.case = {name: typed(name, value) for name, value in parameters.items()}
+    transition(node, node.trigger_configure)
+    if state_of(node) != "inactive":
+        raise RuntimeError(f"{node.get_name()}: configure left the node {state_of(node)}")
+
+
+def typed(name: str, value: str) -> Parameter:
+    """A parameter value as `-p name:=value` gives it (YAML typing: `2` an integer)."""
+    parameter: Parameter = Parameter.from_parameter_msg(ParameterMsg(name=name, value=get_parameter_value(value)))
+    return parameter
+
+
+def end_case(node: RigNode, interrupted: bool) -> int:
+    """End the case: its exit status (`on_exit`), then deactivate and clean up."""
+    code = int(node.on_exit(interrupted))
+    if state_of(node) == "active":
+        transition(node, node.trigger_deactivate)
+    if state_of(node) == "inactive":
+        transition(node, node.trigger_cleanup)
+    return code
+
+
+def serve_cases(node: RigNode) -> tuple[int, bool]:
+    """Take case after case from the orchestrator until its input ends; the process's
+    (exit status, interrupted). A case that ends with a status other than OK ends the
+    process with it, as does a node's error (the orchestrator starts a new graph)."""
+    commands = Commands(sys.stdin)
+    while True:
+        command = idle(node, commands)
+        if command is None:
+            return int(ExitCode.OK), False  # the graph is closed
+        if command is CaseEnd.INTERRUPTED:
+            return int(ExitCode.INTERRUPTED), True
+        assert isinstance(command, Command)
+        if command.action != "configure":
+            continue  # a stop or activate that came after the case ended by itself
+        configure(node, command.parameters)
+        end = run_case(node, commands)
+        code = end_case(node, interrupted=end is CaseEnd.INTERRUPTED)
+        if end is CaseEnd.INTERRUPTED or code != ExitCode.OK:
+            return code, end is CaseEnd.INTERRUPTED
+        report_peak_rss()
+        report(Finished(code))
+
+
+def spin(node: RigNode) -> bool:
+    """Configure the node from its start-up parameters, run its one case until it has
+    finished or SIGINT (`run_case`), and return False when SIGINT ended it."""
+    configure(node, {})
+    return run_case(node, None) is not CaseEnd.INTERRUPTED
 
 
 PROFILE_ENV = "PMEDS_ROS_PROFILE"  # a folder: each node writes its cProfile statistics there
@@ -161,7 +299,7 @@ def run_node(factory: Callable[[], RigNode], argv: list[str] | None = None) -> i
     """A node process's main: init rclpy, build the node, spin it until it has finished or
     SIGINT, and return its `on_exit(interrupted)` status. An error of the rig's family
     (`RigError`) raised while building or running the node is the one way a node fails:
-    it is logged as a fatal line (`RigNode.on_error`; on stderr if the node was not built)
+    it is logged as a fatal line (`RigNode.report_failure`; on stderr if the node was not built)
     and its class's `exit_code` is the status. Last, with everything shut down, it prints
     the process's peak resident memory as a `PeakRss` status line for the orchestrator.
     With the environment variable PMEDS_ROS_PROFILE=DIR the node runs under cProfile and
@@ -203,29 +341,37 @@ def _run_node(factory: Callable[[], RigNode], argv: list[str] | None) -> int:
     node = None
     interrupted = False
     code = int(ExitCode.OK)
+    cases = bool(os.environ.get(CASES_ENV))
+    ended = False  # the last case has ended (its status is `code`)
     try:
         die_with_parent()  # before rclpy starts
         rclpy.init(args=argv if argv is not None else sys.argv)
         node = factory()
-        interrupted = not spin(node)
+        if cases:
+            code, interrupted = serve_cases(node)
+            ended = True
+        else:
+            interrupted = not spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         interrupted = True
     except RigError as exc:  # the one place a node's error becomes a fatal line and a status
         if node is not None:
-            node.on_error(exc)
+            node.report_failure(exc)
         else:
             print(exc, file=sys.stderr)
         code = int(exc.exit_code)
+        ended = True
     except SystemExit as exc:  # sys.exit(status) in a node's code
         if isinstance(exc.code, int):
             code = exc.code
         else:
             print(exc.code, file=sys.stderr)
             code = int(ExitCode.FAILED)
+        ended = True
     finally:
         ignore_interrupts()
         if node is not None:
-            if code == ExitCode.OK:
+            if not ended and node.in_case:
                 code = int(node.on_exit(interrupted))
             node.destroy_node()
         rclpy.try_shutdown()

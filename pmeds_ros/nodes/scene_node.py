@@ -34,6 +34,8 @@ UNIT_COLOUR = (0.8, 0.15, 0.15)
 class SceneNode(RigNode):
     def __init__(self) -> None:
         super().__init__("scene")
+
+    def setup(self) -> None:
         self.ctx = load_context(self.get_name(), self.scenario_path)
         run = self.ctx.scenario.run
         self.h, self.h_ns, self.speed = run.time_step, self.ctx.time_step_ns, run.speed
@@ -49,7 +51,7 @@ class SceneNode(RigNode):
                 hi=1e4,
             )
         )
-        self.add_on_set_parameters_callback(self.on_set_parameters)
+        self.on_parameters_set(self.on_set_parameters)
         array = self.ctx.scenario.electromagnetics.array
         self.unit_size = np.array([array.n_blocks * array.block_length, array.width, array.thickness])
         vehicle = self.ctx.vehicle

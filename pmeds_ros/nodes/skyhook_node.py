@@ -28,6 +28,8 @@ from pmeds_ros.physics.control import skyhook
 class SkyhookNode(RigNode):
     def __init__(self) -> None:
         super().__init__("controller")
+
+    def setup(self) -> None:
         self.gain = float(self.parameter("gain", 2000.0, "skyhook gain, N s/m", lo=0.0, hi=1e9))
         self.pub = self.advertise(CONTROL_COMMAND)
         self.sub = self.subscribe(UNIT_KINEMATICS, self.on_kinematics)

@@ -29,6 +29,8 @@ from pmeds_ros.physics.simulation.block_step import block_rows, excitation
 class TrackNode(RigNode):
     def __init__(self) -> None:
         super().__init__("track")
+
+    def setup(self) -> None:
         self.ctx = load_context(self.get_name(), self.scenario_path)
         self.excitation = excitation(self.ctx.scenario, self.ctx.vehicle)
         run = self.ctx.scenario.run
