@@ -74,6 +74,10 @@ def main(argv: list[str] | None = None) -> int:
     for signum in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
         signal.signal(signum, _interrupt)
     words = sys.argv[1:] if argv is None else argv
+    if words[:1] == ["run"] and "--attach" in words and "--help" not in words and "-h" not in words:
+        from pmeds_ros.attach import attach  # light: the run starts on the serving rig at once
+
+        return attach(words[1:])
     verb = words[0] if words and words[0] in COMMANDS else None  # else: the full parser, for --help and errors
     parser = build_parser(verb)
     args = parse(parser, argv)

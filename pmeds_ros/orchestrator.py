@@ -228,9 +228,25 @@ def run(
 ) -> RunReport:
     """Run the scenario through the node graph of the table `specs` (interface.nodes: the
     rig's by default; a caller may add rows) and record it; raises RunError on failure.
-    A graph of its own, closed when the run ends (a `Graph` runs case after case)."""
+    On the graph being served (`serving`, e.g. `pmeds-ros serve`), else on a graph of its
+    own, closed when the run ends (a `Graph` runs case after case)."""
+    if _SERVING:
+        return _SERVING[-1].run(scenario, resolved, options, specs)
     with Graph(options.domain_id) as graph:
         return graph.run(scenario, resolved, options, specs)
+
+
+_SERVING: list[Graph] = []
+
+
+@contextlib.contextmanager
+def serving(graph: Graph) -> Iterator[Graph]:
+    """Let `run` take its cases to `graph` while the block runs."""
+    _SERVING.append(graph)
+    try:
+        yield graph
+    finally:
+        _SERVING.pop()
 
 
 class Graph:
@@ -287,8 +303,10 @@ class Graph:
         tables = load_tables(scenario.electromagnetics)  # build the cache once here, not in every node
         default = f"{scenario.run.name}-{datetime.now().strftime('%Y%m%d-%H%M%S')}"
         name = options.name if options.name is not None else default  # '' is refused by check_run, not replaced
-        if self.requested is not None and options.domain_id not in (None, self.requested):
-            raise RunError(f"this graph runs in ROS domain {self.requested}, not {options.domain_id}")
+        if options.domain_id is not None and options.domain_id != self.domain().domain:
+            raise RunError(
+                f"--domain-id {options.domain_id}: the rig this run goes to holds ROS domain {self.domain().domain}"
+            )
         place = RunPlace(
             options.bag_dir, name, options.domain_id, options.stall_timeout, options.ready_timeout, options.thin_state
         )
@@ -359,6 +377,13 @@ class Graph:
             peak_rss=peak_rss,
             measuring_points=vehicle.measuring_points,
         )
+
+    def prepare(self, plan: RunPlan, options: RunOptions, folder: Path) -> None:
+        """Start the processes of `plan`'s nodes before any case (`folder`: for the DDS
+        profile); a case with the same nodes and options then finds them up."""
+        self.stop()
+        self.start(plan, options, folder)
+        self.shape = _shape(plan, options)
 
     def start(self, plan: RunPlan, options: RunOptions, run_dir: Path) -> None:
         """Start the plan's node processes, each waiting for its first case."""

@@ -121,9 +121,20 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "predictions",
     )
     parser.add_argument("--quiet", action="store_true", help="no progress line")
+    parser.add_argument(
+        "--attach",
+        action="store_true",
+        help="run on the warm rig that `pmeds-ros serve` keeps up (its nodes are running: stepping starts at "
+        "once); the same output, bag and exit status as without",
+    )
+    parser.add_argument(
+        "--socket", type=path, default=None, help="with --attach: the serving rig's socket (default: serve's)"
+    )
 
 
 def execute(args: argparse.Namespace) -> int:
+    if args.socket is not None and not args.attach:
+        raise UsageError("--socket goes with --attach")
     if args.fit_excitation and args.compare_original:
         raise UsageError("--fit-excitation fits the damped rig; run --compare-original separately")
     controller = args.controller or ("lockstep" if args.start_skyhook is not None else None)

@@ -98,9 +98,8 @@ def test_after_a_gap_event_or_a_killed_node_the_next_case_equals_its_cold_run(tm
         assert bag_problem(tmp_path / "warm" / "killed") is not None  # never counted as complete
         after_kill = warm_case(graph, UNIT, SHORT, tmp_path / "warm", "after-kill")
         assert graph.started == 3
-    reference = cold_case(UNIT, SHORT, tmp_path / "cold", "after-gap")
-    assert_same_run(after_gap, reference)
-    assert_same_run(after_kill, reference)
+    assert_same_run(after_gap, cold_case(UNIT, SHORT, tmp_path / "cold", "after-gap"))
+    assert_same_run(after_kill, cold_case(UNIT, SHORT, tmp_path / "cold", "after-kill"))
 
 
 LIFECYCLE_PROBE = """
