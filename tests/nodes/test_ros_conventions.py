@@ -201,7 +201,7 @@ def test_rate_changes_the_pacing_live_and_the_parameters_say_what_is_true(tmp_pa
         for topic in ("/pmeds/ride_metrics", "/pmeds/vehicle_state"):
             q = offered_qos(BY_PATH[topic])
             assert publisher_qos(domain, topic) == [(q.reliability.name.lower(), q.durability.name.lower())], topic
-        assert get_parameter(domain, dynamics, "autostart") is True  # started by the orchestrator's SIGUSR1
+        assert get_parameter(domain, dynamics, "autostart") is True  # started by the orchestrator's activation
         assert set_parameter(domain, dynamics, "rate", 0.0).successful
         out, err = run.communicate(timeout=150)
     finally:
