@@ -6,7 +6,7 @@ block of BLOCK steps and waits for MagnetForces and the track, then publishes th
 VehicleState (BLOCK rows); `track` answers the clock with TrackExcitation messages of SPAN
 steps, one message ahead, like the track node; `forces` answers when it has both; `sink`
 subscribes to everything (the recorder's load without the writing) and `metrics` to
-VehicleState (the metrics node's without the metrics). Same QoS, message loop (FastLoop)
+VehicleState (the metrics node's without the metrics). Same QoS, message loop (`runtime.make_loop`)
 and priorities as the rig.
 Run one role: python -m pmeds_ros.benchmarks.bare_chain ROLE N_STEPS N_DOF N_UNITS SPAN [BLOCK]
 """
@@ -31,7 +31,7 @@ from pmeds_ros.interface.convert import field_names, pack
 from pmeds_ros.interface.status import Ready, report
 from pmeds_ros.nodes.base import stamp
 from pmeds_ros.nodes.client import Client, graph_client
-from pmeds_ros.nodes.runtime import FastLoop
+from pmeds_ros.nodes.runtime import make_loop
 from pmeds_ros.physics.electromagnetics.magnet_forces import ForceSample
 from pmeds_ros.physics.track.irregularity import UnitExcitation
 from pmeds_ros.physics.vehicles.vehicle import Kinematics
@@ -85,7 +85,7 @@ class Role:
 
     def run(self) -> None:
         """Serve the subscriptions until SIGINT."""
-        loop = FastLoop(self.node, self.subs)
+        loop = make_loop(self.node, self.subs)
         try:
             while self.client.ok() and loop.spin_once(0.05):
                 pass
@@ -146,7 +146,7 @@ class Dynamics(Role):
         self.advance()
 
     def run(self) -> None:
-        loop = FastLoop(self.node, self.subs)
+        loop = make_loop(self.node, self.subs)
         try:
             while not (
                 self.pub_clock.get_subscription_count() >= 2

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 import platform
 import signal
@@ -11,7 +12,7 @@ import sys
 import tempfile
 import time
 import timeit
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -30,6 +31,7 @@ from pmeds_ros.config import (
 from pmeds_ros.interface.nodes import BY_NAME
 from pmeds_ros.interface.topics import RUN_CONFIG, RUN_STATUS
 from pmeds_ros.nodes.context import default_track_blocks
+from pmeds_ros.nodes.runtime import SPIN_ENV, SPINNERS
 from pmeds_ros.orchestrator import RunOptions, domain_lock, lower_priority, node_environment
 from pmeds_ros.orchestrator import run as run_graph
 from pmeds_ros.physics.electromagnetics.end_damping import end_damping_force
@@ -197,6 +199,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "against the bag size the previous run's MB per simulated second predicts (+20 %% and 1 GB to spare); "
         "a run that would not fit is refused",
     )
+    parser.add_argument(
+        "--executors",
+        nargs="+",
+        choices=SPINNERS,
+        default=[SPINNERS[0]],
+        metavar="E",
+        help="graph, car: what spins every node process, rig and bare chain alike, each measured in turn within "
+        "every run: fastloop (the rig's own loop on a dedicated wait set), single (rclpy's SingleThreadedExecutor), "
+        "events (rclpy's C++ EventsExecutor); the goals read the first (default: %(default)s)",
+    )
     parser.add_argument("--config", type=Path, default=DEFAULT_ELECTROMAGNETICS, help="electromagnetics YAML")
     parser.add_argument(
         "--units", type=int, default=FORCES_UNITS, help="forces: magnet units per call (default: %(default)s)"
@@ -227,6 +239,42 @@ def execute(args: argparse.Namespace) -> int:
     return bench_graph(args) if args.what == "graph" else bench_forces(args)
 
 
+@contextlib.contextmanager
+def spinning_with(executor: str) -> Iterator[None]:
+    """Node processes started in the block (the rig's, the bare chain's) spin with
+    `executor` (one of runtime.SPINNERS, through the environment: `runtime.make_loop`)."""
+    before = os.environ.get(SPIN_ENV)
+    os.environ[SPIN_ENV] = executor
+    try:
+        yield
+    finally:
+        if before is None:
+            os.environ.pop(SPIN_ENV, None)
+        else:
+            os.environ[SPIN_ENV] = before
+
+
+def executor_lines(graph: Mapping[str, Sequence[float]], bare: Mapping[str, Sequence[float]]) -> list[str]:
+    """Medians per executor of the graph's and the bare chain's real-time factors (each
+    executor's runs beside the others'), and each executor's over the first's, run by run."""
+    names = list(graph)
+    if len(names) < 2:
+        return []
+    first = names[0]
+    lines = ["executors, medians of the runs (ratios: run by run, over " + first + "):"]
+    for name in names:
+        g, b = np.array(graph[name]), np.array(bare[name])
+        line = f"  {name:8s}: graph {float(np.median(g)):7.3f}, bare chain {float(np.median(b)):7.3f}"
+        line += f", graph / bare chain {float(np.median(g / b)):.2f}"
+        if name != first:
+            line += (
+                f"; over {first}: graph {float(np.median(g / np.array(graph[first]))):.2f}, "
+                f"bare chain {float(np.median(b / np.array(bare[first]))):.2f}"
+            )
+        lines.append(line)
+    return lines
+
+
 def bench_car(args: argparse.Namespace) -> int:
     """Real-time factors of the full car: monolithic (set-up and stepping apart), the node
     graph with recording, and the bare chain of the same processes and messages per block
@@ -240,7 +288,9 @@ def bench_car(args: argparse.Namespace) -> int:
         f"full car (config/vehicle.yaml), {run_.duration:g} s at {run_.speed:g} m/s, {run_.n_steps} steps of "
         f"{run_.time_step * 1e3:g} ms, forces exchanged every {run_.coupling_steps} steps"
     )
-    mono, graph, bare = [], [], []
+    mono: list[float] = []
+    graphs: dict[str, list[float]] = {e: [] for e in args.executors}
+    bares: dict[str, list[float]] = {e: [] for e in args.executors}
     with tempfile.TemporaryDirectory(prefix="pmeds-bench-") as tmp:
         for i in range(args.runs):
             started = time.perf_counter()
@@ -250,16 +300,30 @@ def bench_car(args: argparse.Namespace) -> int:
             simulate_metrics(scenario, tables, prepared=prepared)
             stepping = time.perf_counter() - started
             mono.append(run_.duration / stepping)
-            report = run_graph(scenario, resolved, RunOptions(bag_dir=Path(tmp), name=f"car-{i}", quiet=True))
-            steps_per_s, n_dof = graph_steps_per_second(report.bag)
-            graph.append(steps_per_s * run_.time_step)
-            vehicle = prepared[0].vehicle
-            bare.append(bare_chain_for(scenario, n_dof, vehicle.n_units) * run_.time_step)
             print(
                 f"  monolithic: set-up {setup:.2f} s, stepping {stepping:.2f} s -> real-time factor {mono[-1]:.1f} "
-                f"(with set-up {run_.duration / (setup + stepping):.1f});  graph: {graph[-1]:.2f} while stepping "
-                f"({report.wall_time:.1f} s wall with start-up);  bare chain: {bare[-1]:.2f}"
+                f"(with set-up {run_.duration / (setup + stepping):.1f})"
             )
+            for executor in args.executors:
+                with spinning_with(executor):
+                    options = RunOptions(bag_dir=Path(tmp), name=f"car-{i}-{executor}", quiet=True)
+                    report = run_graph(scenario, resolved, options)
+                    steps_per_s, n_dof = graph_steps_per_second(report.bag)
+                    graphs[executor].append(steps_per_s * run_.time_step)
+                    vehicle = prepared[0].vehicle
+                    bares[executor].append(bare_chain_for(scenario, n_dof, vehicle.n_units) * run_.time_step)
+                print(
+                    f"    {executor:8s}: graph {graphs[executor][-1]:.2f} while stepping ({report.wall_time:.1f} s "
+                    f"wall with start-up);  bare chain: {bares[executor][-1]:.2f}"
+                )
+    graph, bare = graphs[args.executors[0]], bares[args.executors[0]]
+    lines = executor_lines(graphs, bares)
+    if lines:
+        print("\n".join(lines))
+        for executor in args.executors:
+            ratio = float(np.median(np.array(graphs[executor]) / np.array(mono)))
+            print(f"  {executor:8s}: graph / monolithic {ratio:.3f}")
+        print(f"the lines below: {args.executors[0]}")
     m, g, b = (float(np.median(x)) for x in (mono, graph, bare))
     print(f"median of {args.runs}, real-time factors: monolithic {m:.1f}, graph {g:.2f}, bare chain {b:.2f}")
     print(f"graph / bare chain: {float(np.median(np.array(graph) / np.array(bare))):.3f}")
@@ -382,22 +446,37 @@ def bench_graph(args: argparse.Namespace) -> int:
         f"{modes['blocks']} steps (default) and every step; bare chain: the same processes and messages, "
         "no physics, no bag"
     )
-    graph: dict[str, list[float]] = {m: [] for m in modes}
-    bare: dict[str, list[float]] = {m: [] for m in modes}
+    graphs = {e: {m: list[float]() for m in modes} for e in args.executors}
+    bares = {e: {m: list[float]() for m in modes} for e in args.executors}
     with tempfile.TemporaryDirectory(prefix="pmeds-bench-") as tmp:
         for i in range(args.runs):
             for mode, coupling in modes.items():
                 overrides = [f"run.duration={args.duration}", f"run.coupling_steps={coupling}"]
                 scenario, resolved = load_scenario(DEFAULT_SCENARIO, overrides)
-                name = f"bench-{i}-{coupling}"
-                report = run_graph(scenario, resolved, RunOptions(bag_dir=Path(tmp), name=name, quiet=True))
-                steps, n_dof = graph_steps_per_second(report.bag)
-                graph[mode].append(steps * h)
-                bare[mode].append(bare_chain_for(scenario, n_dof, 1) * h)
-                print(
-                    f"  {mode:8s}: graph real-time factor {graph[mode][-1]:7.3f}   bare chain "
-                    f"{bare[mode][-1]:7.3f}   ratio {graph[mode][-1] / bare[mode][-1]:.2f}"
+                for executor in args.executors:
+                    with spinning_with(executor):
+                        name = f"bench-{i}-{coupling}-{executor}"
+                        report = run_graph(scenario, resolved, RunOptions(bag_dir=Path(tmp), name=name, quiet=True))
+                        steps, n_dof = graph_steps_per_second(report.bag)
+                        graph_, bare_ = graphs[executor][mode], bares[executor][mode]
+                        graph_.append(steps * h)
+                        bare_.append(bare_chain_for(scenario, n_dof, 1) * h)
+                    print(
+                        f"  {mode:8s} {executor:8s}: graph real-time factor {graph_[-1]:7.3f}   bare chain "
+                        f"{bare_[-1]:7.3f}   ratio {graph_[-1] / bare_[-1]:.2f}"
+                    )
+    for mode in modes if len(args.executors) > 1 else ():
+        print(
+            f"{mode}: "
+            + "\n".join(
+                executor_lines(
+                    {e: graphs[e][mode] for e in args.executors}, {e: bares[e][mode] for e in args.executors}
                 )
+            )
+        )
+    graph, bare = graphs[args.executors[0]], bares[args.executors[0]]
+    if len(args.executors) > 1:
+        print(f"the lines below: {args.executors[0]}")
     g = {m: np.array(v) for m, v in graph.items()}
     r = {m: np.array(graph[m]) / np.array(bare[m]) for m in modes}
     print(f"medians of {args.runs}:")

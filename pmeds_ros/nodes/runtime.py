@@ -12,24 +12,26 @@ import threading
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import NoReturn
+from typing import NoReturn, Protocol
 
 import rclpy
 from rclpy.callback_groups import CallbackGroup
 from rclpy.event_handler import EventHandler
 from rclpy.executors import (
     ConditionReachedException,
+    Executor,
     ExternalShutdownException,
     ShutdownException,
     SingleThreadedExecutor,
     TimeoutException,
 )
+from rclpy.experimental import EventsExecutor
 from rclpy.impl.implementation_singleton import rclpy_implementation
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerGuardCondition
 from rclpy.subscription import Subscription
 
-from pmeds_ros.errors import RigError
+from pmeds_ros.errors import RigError, UsageError
 from pmeds_ros.interface.exit_codes import ExitCode
 from pmeds_ros.interface.status import PeakRss, peak_rss, report
 from pmeds_ros.nodes.base import RigNode
@@ -141,10 +143,60 @@ class FastLoop:
         self.executor.shutdown(timeout_sec=0.0)
 
 
+class Loop(Protocol):
+    """What spins a node: `FastLoop`, or an `ExecutorLoop` (`make_loop`)."""
+
+    def spin_once(self, timeout: float = 0.05) -> bool: ...
+
+    def destroy(self) -> None: ...
+
+
+class ExecutorLoop:
+    """Spin a node with an rclpy executor serving everything, its data subscriptions and
+    their matched events too (`events`, which `RigNode.subscribe` keeps out of the node's
+    waitables for the FastLoop: here they are the node's again while the loop lives). For
+    measurement (`SPIN_ENV`): `pmeds-ros bench graph --executors`."""
+
+    def __init__(self, node: Node, executor: Executor, events: Sequence[EventHandler] = ()):
+        self.node, self.executor, self.events = node, executor, list(events)
+        for handler in self.events:
+            node.add_waitable(handler)
+        executor.add_node(node)
+
+    def spin_once(self, timeout: float = 0.05) -> bool:
+        """Handle one callback, waiting up to `timeout` s; False once rclpy is shut down."""
+        self.executor.spin_once(timeout_sec=timeout)
+        return self.node.context.ok()
+
+    def destroy(self) -> None:
+        for handler in self.events:
+            self.node.remove_waitable(handler)
+        self.executor.remove_node(self.node)
+        self.executor.shutdown(timeout_sec=0.0)
+
+
+SPIN_ENV = "PMEDS_ROS_SPIN"  # what spins the nodes: one of SPINNERS (measurement only)
+SPINNERS = ("fastloop", "single", "events")  # FastLoop, SingleThreadedExecutor, EventsExecutor
+
+
+def make_loop(node: Node, subscriptions: Sequence[Subscription], events: Sequence[EventHandler] = ()) -> Loop:
+    """What spins `node`: a FastLoop serving `subscriptions` and their matched `events`, or
+    with the environment variable PMEDS_ROS_SPIN=single|events rclpy's SingleThreadedExecutor
+    or its EventsExecutor serving everything (to measure them against it: docs/benchmarks.md)."""
+    spinner = os.environ.get(SPIN_ENV, SPINNERS[0])
+    if spinner == "single":
+        return ExecutorLoop(node, SingleThreadedExecutor(context=node.context), events)
+    if spinner == "events":
+        return ExecutorLoop(node, EventsExecutor(context=node.context), events)
+    if spinner != SPINNERS[0]:
+        raise UsageError(f"{SPIN_ENV}={spinner}: the spinners are {', '.join(SPINNERS)}")
+    return FastLoop(node, subscriptions, events=events)
+
+
 def spin(node: RigNode) -> bool:
-    """Run `node` with a FastLoop until SIGINT, shutdown or `node.finished()`; False when
-    SIGINT ended it."""
-    loop = FastLoop(node, node.data_subscriptions(), events=node.data_events)
+    """Run `node` with its loop (`make_loop`) until SIGINT, shutdown or `node.finished()`;
+    False when SIGINT ended it."""
+    loop = make_loop(node, node.data_subscriptions(), node.data_events)
     try:
         while rclpy.ok() and not node.finished():
             if not loop.spin_once(0.05):
