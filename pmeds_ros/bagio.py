@@ -103,6 +103,13 @@ def stamp_ns(data: bytes | memoryview, offset: int = 4) -> int:
     return int(sec) * 1_000_000_000 + int(nsec)
 
 
+def clock_of(data: bytes) -> bytes:
+    """A serialised rosgraph_msgs/Clock holding the header stamp of `data`, a serialised
+    message whose first field is a std_msgs/Header: its encapsulation (the byte order),
+    then the stamp's sec and nanosec as they are (CDR bytes 4-11; a Clock is no more)."""
+    return data[:2] + b"\x00\x00" + data[4:12]
+
+
 class BagError(CommandFailedError):
     """A bag that cannot be read: not a bag, damaged (a CRC that does not match, a record
     that runs past its file) or not readable by rosbags; the message names the bag."""

@@ -3,9 +3,10 @@ yardstick for the graph's speed (`pmeds-ros bench graph`).
 
 Five processes: `dynamics` publishes UnitKinematics and /clock at the first step of every
 block of BLOCK steps and waits for MagnetForces and the track, then publishes the block's
-VehicleState (BLOCK rows); `track` answers the clock with TrackExcitation messages of SPAN
-steps, one message ahead, like the track node; `forces` answers when it has both; `sink`
-subscribes to everything (the recorder's load without the writing) and `metrics` to
+VehicleState (BLOCK rows); `track` (the one subscriber of /clock, as in the rig) answers the
+clock with TrackExcitation messages of SPAN steps, one message ahead, like the track node;
+`forces` answers when it has both; `sink` subscribes to everything else (the recorder's load
+without the writing) and `metrics` to
 VehicleState (the metrics node's without the metrics). Same QoS, message loop (`runtime.make_loop`)
 and priorities as the rig.
 Run one role: python -m pmeds_ros.benchmarks.bare_chain ROLE N_STEPS N_DOF N_UNITS SPAN [BLOCK]
@@ -149,7 +150,7 @@ class Dynamics(Role):
         loop = make_loop(self.node, self.subs)
         try:
             while not (
-                self.pub_clock.get_subscription_count() >= 2
+                self.pub_clock.get_subscription_count() >= 1
                 and self.pub_kin.get_subscription_count() >= 2
                 and self.pub_state.get_subscription_count() >= 2
                 and self.sub_forces.get_publisher_count() >= 1
@@ -225,11 +226,12 @@ class Forces(Role):
 
 
 class Sink(Role):
-    """Subscribes to every topic as raw bytes: the recorder's load without the writing."""
+    """Subscribes to every topic but /clock as raw bytes: the recorder's load without the
+    writing (the recorder writes /clock from the unit kinematics' stamps)."""
 
     def __init__(self, client: Client, chain: Chain) -> None:
         super().__init__(client, chain)
-        for path in (CLOCK, UNIT_KINEMATICS, TRACK_EXCITATION, MAGNET_FORCES, VEHICLE_STATE):
+        for path in (UNIT_KINEMATICS, TRACK_EXCITATION, MAGNET_FORCES, VEHICLE_STATE):
             self.subscribe(path, lambda data: None, raw=True)
 
 

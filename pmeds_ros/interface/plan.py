@@ -179,13 +179,14 @@ def plan_run(specs: Sequence[NodeSpec], options: Options, places: RunPlaces, fac
 
 def _subscribers(topic: Topic, run: Sequence[NodeSpec]) -> tuple[str, ...]:
     """The run's nodes that subscribe to `topic`: those its table entry names, those whose
-    row declares it, and the recorder if it is recorded."""
+    row declares it, and the recorder if it records it from its own messages (not
+    `recorded_from` another topic's)."""
     return tuple(
         s.name
         for s in run
         if s.name in topic.subscribers
         or any(c.name == topic.name for c in s.consumes)
-        or (topic.recorded and s.name == "recorder")
+        or (topic.recorded and topic.recorded_from is None and s.name == "recorder")
     )
 
 
@@ -210,6 +211,7 @@ def _topic_record(t: Topic) -> dict[str, Any]:
         "recorded": t.recorded,
         "subscribers": list(t.subscribers),
         "sequence": t.sequence,
+        "recorded_from": t.recorded_from,
     }
 
 
@@ -224,4 +226,5 @@ def _topic(r: dict[str, Any]) -> Topic:
         recorded=bool(r["recorded"]),
         subscribers=tuple(str(s) for s in r["subscribers"]),
         sequence=r["sequence"],
+        recorded_from=r.get("recorded_from"),
     )

@@ -54,6 +54,10 @@ class Topic:
     # stamped with it, "rows" messages with `step` and `rows` fields whose last row is the
     # next message's first; None: not checked
     sequence: Sequence | None = None
+    # a rosgraph_msgs/Clock topic that the recorder writes, instead of subscribing to it, from
+    # the header stamps of the messages of this (table) name, one for one: the same bytes as
+    # its publisher sends beside them (`bagio.clock_of`); None: the recorder subscribes
+    recorded_from: str | None = None
 
     @property
     def path(self) -> str:
@@ -68,8 +72,11 @@ CLOCK = Topic(
     "every block",
     "dynamics",
     "simulated time of the block's first step",
-    subscribers=("track", "metrics", "recorder"),
+    subscribers=("track",),
     sequence="block",
+    # the dynamics publishes each block's /clock with its unit_kinematics, of the same stamp:
+    # the recorder writes it from those, one delivery a block less
+    recorded_from="unit_kinematics",
 )
 UNIT_KINEMATICS = Topic(
     "unit_kinematics",

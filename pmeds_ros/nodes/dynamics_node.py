@@ -4,10 +4,11 @@ A thin driver of `interface.lockstep.Lockstep` (which inputs a block waits for) 
 block step of the physics core (`physics.simulation.block_step.step_block`). At a block's
 first step k it publishes /clock (t_k) and unit_kinematics, feeds magnet_forces,
 track_excitation and control_command into the lockstep, advances the block once the
-lockstep hands it out, publishes the next block's kinematics and then vehicle_state for
-the block's steps, after applied_command: the command it held over the block, empty without
+lockstep hands it out, publishes the next block's kinematics (the force node waits for
+them: first) and then applied_command, the command it held over the block, empty without
 one (recorded, so the bag has every command that acted, whoever sent it and however
-briefly its publisher lived). It publishes run_config (transient local) and run_status.
+briefly its publisher lived), and vehicle_state for the block's steps. It publishes
+run_config (transient local) and run_status.
 
 Stepping starts once the node's topics are connected and it is told to start: at once
 with `autostart:=true`, else on SIGUSR1 (what the orchestrator sends when every node is up).
@@ -288,15 +289,15 @@ class DynamicsNode(RigNode):
         if block is None:
             return
         k = block.step
-        self.applied.header.stamp = stamp(k, self.h_ns)
-        self.applied.step = k
-        self.applied.force = pack(block.command) if block.command is not None else self.no_command
-        self.pub_applied.publish(self.applied)
         b = step_block(self.rig, k, self.x, block.track, block.forces, block.command)
         self.x = b.next_state
         following = self.lockstep.advance()
         if following is not None and b.event is None:
             self.begin_block(following)  # the next block's kinematics first: the force node waits for them
+        self.applied.header.stamp = stamp(k, self.h_ns)
+        self.applied.step = k
+        self.applied.force = pack(block.command) if block.command is not None else self.no_command
+        self.pub_applied.publish(self.applied)  # after them: only the recorder waits for it
         n = self.vehicle.n_dof
         state = VehicleState()
         state.header.stamp = stamp(k, self.h_ns)

@@ -26,7 +26,7 @@ from pmeds_ros.physics.ride.streaming import RideAccumulator
 
 class MetricsNode(RigNode):
     def __init__(self) -> None:
-        super().__init__("metrics", use_sim_time=True)
+        super().__init__("metrics")  # no sim-time clock: every time is a message's step (no /clock a block)
         self.ctx = load_context(self.get_name(), self.scenario_path)
         run = self.ctx.scenario.run
         self.n_steps, self.h, self.settle = run.n_steps, run.time_step, run.settle_time

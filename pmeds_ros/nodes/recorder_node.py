@@ -5,7 +5,9 @@ straight from DDS. The run's topics are the run plan's (`interface.plan`, parame
 `run_plan`); without a plan, the recorded topics of the rig's own nodes (interface.topics).
 Each topic's metadata holds the QoS its publisher offers (`bagio.offered_qos`, so that
 `ros2 bag play` keeps the transient-local topics transient local), its type description
-hash (RIHS01) and `ros_distro: jazzy`.
+hash (RIHS01) and `ros_distro: jazzy`. /clock is not subscribed: the recorder writes it from
+the unit kinematics' stamps (`Topic.recorded_from`: the dynamics publishes both at each
+block's first step, of the same stamp), the same bytes, one delivery a block less.
 
 Log times are the messages' simulated-time stamps, so reruns give identical bags; an
 outside controller's control_command is logged at the step it is for in lockstep (the
@@ -46,6 +48,7 @@ from pmeds_ros.bagio import (
     COMPLETE_KEY,
     PROBLEM_KEY,
     THINNED_KEY,
+    clock_of,
     offered_qos,
     stamp_ns,
     stamp_offset,
@@ -114,11 +117,20 @@ class RecorderNode(RigNode):
         self.rows = {t: StepSequence(t.path) for t in self.recorded if t.sequence == "rows"}
         checked = {**self.blocks, **self.steps, **self.rows}
         self.routes: dict[str, Route] = {}  # topic name -> what a message of it goes through
+        # source topic name -> the routes of the topics written from its stamps (Topic.recorded_from)
+        self.copies: dict[str, list[Route]] = {}
         subscriptions = {}
         for topic in self.recorded:
-            subscriptions[topic] = sub = self.subscribe(topic, self.writer_for(topic.name), raw=True)
+            if topic.recorded_from is None:
+                subscriptions[topic] = sub = self.subscribe(topic, self.writer_for(topic.name), raw=True)
+                name = sub.topic_name
+            elif topic.recorded_from in self.named:
+                name = self.resolve_topic_name(topic.name)  # as a subscription's: remapping applies
+                self.copies.setdefault(topic.recorded_from, [])
+            else:
+                raise UsageError(f"recorder: {topic.path} is recorded from {topic.recorded_from}, not recorded here")
             self.connections[topic] = self.writer.add_connection(
-                sub.topic_name, topic.type, typestore=store, offered_qos_profiles=[offered_qos(topic)]
+                name, topic.type, typestore=store, offered_qos_profiles=[offered_qos(topic)]
             )
             self.routes[topic.name] = Route(
                 topic,
@@ -127,6 +139,10 @@ class RecorderNode(RigNode):
                 checked.get(topic),
                 message_class(topic.type) if topic in self.rows else None,
             )
+        for topic in self.recorded:
+            if topic.recorded_from is not None:
+                self.copies[topic.recorded_from].append(self.routes[topic.name])
+        required = [t for t in required if t in subscriptions]
         self.progress = ProgressReporter(self, self.coupling, self.n_steps, self.h_ns)
         self.final_metrics = self.done_status = False
         self.problem: str | None = None
@@ -192,6 +208,8 @@ class RecorderNode(RigNode):
         except DataLossError as exc:
             self.problem, self.lost = str(exc), True
             self.get_logger().fatal(f"{exc}: the bag is marked incomplete")
+        for copy in self.copies.get(topic.name, ()):
+            self.on_message(copy, clock_of(data))
 
     def command_log_time(self, data: bytes) -> int:
         """The log time (ns) of a control_command: in lockstep the step it is for, free-running
