@@ -155,7 +155,11 @@ class ExecutorLoop:
     """Spin a node with an rclpy executor serving everything, its data subscriptions and
     their matched events too (`events`, which `RigNode.subscribe` keeps out of the node's
     waitables for the FastLoop: here they are the node's again while the loop lives). For
-    measurement (`SPIN_ENV`): `pmeds-ros bench graph --executors`."""
+    measurement only (`SPIN_ENV`, `pmeds-ros bench graph|car --executors`): the
+    EventsExecutor registers a node's subscriptions before its waitables, so a stranger's
+    sample waiting as it starts is taken before the stranger's match is served, which the
+    FastLoop never does, and an error raised in a matched event's callback crashes it
+    (docs/benchmarks.md)."""
 
     def __init__(self, node: Node, executor: Executor, events: Sequence[EventHandler] = ()):
         self.node, self.executor, self.events = node, executor, list(events)
