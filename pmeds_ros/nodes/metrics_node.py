@@ -26,7 +26,7 @@ from pmeds_ros.physics.ride.streaming import RideAccumulator
 
 class MetricsNode(RigNode):
     def __init__(self) -> None:
-        super().__init__("metrics", use_sim_time=True)
+        super().__init__("metrics")  # no sim-time clock: every time is a message's step (no /clock a block)
 
     def setup(self) -> None:
         self.ctx = load_context(self.get_name(), self.scenario_path)

@@ -14,7 +14,7 @@ import time
 from collections.abc import Callable, Sequence
 from enum import Enum
 from pathlib import Path
-from typing import IO, NoReturn
+from typing import IO, NoReturn, Protocol
 
 import rclpy
 from rcl_interfaces.msg import Parameter as ParameterMsg
@@ -22,18 +22,20 @@ from rclpy.callback_groups import CallbackGroup
 from rclpy.event_handler import EventHandler
 from rclpy.executors import (
     ConditionReachedException,
+    Executor,
     ExternalShutdownException,
     ShutdownException,
     SingleThreadedExecutor,
     TimeoutException,
 )
+from rclpy.experimental import EventsExecutor
 from rclpy.impl.implementation_singleton import rclpy_implementation
 from rclpy.node import Node
 from rclpy.parameter import Parameter, get_parameter_value
 from rclpy.signals import SignalHandlerGuardCondition
 from rclpy.subscription import Subscription
 
-from pmeds_ros.errors import RigError
+from pmeds_ros.errors import RigError, UsageError
 from pmeds_ros.interface.exit_codes import ExitCode
 from pmeds_ros.interface.status import CASES_ENV, Command, Finished, PeakRss, parse_command, peak_rss, report
 from pmeds_ros.nodes.base import RigNode
@@ -145,6 +147,60 @@ class FastLoop:
         self.executor.shutdown(timeout_sec=0.0)
 
 
+class Loop(Protocol):
+    """What spins a node: `FastLoop`, or an `ExecutorLoop` (`make_loop`)."""
+
+    def spin_once(self, timeout: float = 0.05) -> bool: ...
+
+    def destroy(self) -> None: ...
+
+
+class ExecutorLoop:
+    """Spin a node with an rclpy executor serving everything, its data subscriptions and
+    their matched events too (`events`, which `RigNode.subscribe` keeps out of the node's
+    waitables for the FastLoop: here they are the node's again while the loop lives). For
+    measurement only (`SPIN_ENV`, `pmeds-ros bench graph|car --executors`): the
+    EventsExecutor registers a node's subscriptions before its waitables, so a stranger's
+    sample waiting as it starts is taken before the stranger's match is served, which the
+    FastLoop never does, and an error raised in a matched event's callback crashes it
+    (docs/benchmarks.md)."""
+
+    def __init__(self, node: Node, executor: Executor, events: Sequence[EventHandler] = ()):
+        self.node, self.executor, self.events = node, executor, list(events)
+        for handler in self.events:
+            node.add_waitable(handler)
+        executor.add_node(node)
+
+    def spin_once(self, timeout: float = 0.05) -> bool:
+        """Handle one callback, waiting up to `timeout` s; False once rclpy is shut down."""
+        self.executor.spin_once(timeout_sec=timeout)
+        return self.node.context.ok()
+
+    def destroy(self) -> None:
+        for handler in self.events:
+            self.node.remove_waitable(handler)
+        self.executor.remove_node(self.node)
+        self.executor.shutdown(timeout_sec=0.0)
+
+
+SPIN_ENV = "PMEDS_ROS_SPIN"  # what spins the nodes: one of SPINNERS (measurement only)
+SPINNERS = ("fastloop", "single", "events")  # FastLoop, SingleThreadedExecutor, EventsExecutor
+
+
+def make_loop(node: Node, subscriptions: Sequence[Subscription], events: Sequence[EventHandler] = ()) -> Loop:
+    """What spins `node`: a FastLoop serving `subscriptions` and their matched `events`, or
+    with the environment variable PMEDS_ROS_SPIN=single|events rclpy's SingleThreadedExecutor
+    or its EventsExecutor serving everything (to measure them against it: docs/benchmarks.md)."""
+    spinner = os.environ.get(SPIN_ENV, SPINNERS[0])
+    if spinner == "single":
+        return ExecutorLoop(node, SingleThreadedExecutor(context=node.context), events)
+    if spinner == "events":
+        return ExecutorLoop(node, EventsExecutor(context=node.context), events)
+    if spinner != SPINNERS[0]:
+        raise UsageError(f"{SPIN_ENV}={spinner}: the spinners are {', '.join(SPINNERS)}")
+    return FastLoop(node, subscriptions, events=events)
+
+
 class Commands:
     """The orchestrator's commands to a node process, one JSON object a line on stdin
     (`interface.status.Command`), read by a thread of their own; end of input (None) means
@@ -199,7 +255,7 @@ def run_case(node: RigNode, commands: Commands | None) -> CaseEnd:
     """Run the configured node's case with a FastLoop until it has finished, is stopped
     or SIGINT comes. Without `commands` (no orchestrator) the node activates itself when
     it wants to (`wants_activation`); with them, on the orchestrator's activate."""
-    loop = FastLoop(node, node.data_subscriptions(), events=node.data_events)
+    loop = make_loop(node, node.data_subscriptions(), node.data_events)
     try:
         while rclpy.ok() and not node.finished():
             if node.error is not None:  # a transition another client asked for
