@@ -38,6 +38,7 @@ from pmeds_ros.physics.electromagnetics.force_tables import load_tables
 from pmeds_ros.physics.scenario import Scenario
 from pmeds_ros.physics.vehicles.vehicle import MeasuringPoint
 from pmeds_ros.preflight import RunPlace, check_run
+from pmeds_ros.process_cpu import SteppingCpu
 
 DOMAIN_RANGE = range(1, 102)  # ROS 2 domain IDs that map to valid ports on Linux
 
@@ -195,6 +196,9 @@ class RunReport:
     peak_rss: dict[str, int | None] = field(default_factory=dict)
     # the vehicle's measuring points with their roles (what the summary selects by)
     measuring_points: dict[str, MeasuringPoint] = field(default_factory=dict)
+    # CPU s of every node process from the dynamics' start to its last step
+    # (process_cpu.SteppingCpu); None where a process's CPU could not be read
+    stepping_cpu: float | None = None
 
 
 def run(
@@ -240,11 +244,13 @@ def run(
                 print(profile.note, flush=True)
             env = {**node_environment(domain, options.discovery_range), **profile.env}
             start = time.perf_counter()
+            stepping_cpu = SteppingCpu()
             nodes = [_start(n, env, run_dir, lease.fd) for n in plan.nodes]
             try:
                 _wait_ready(nodes, options.ready_timeout, scenario.run.controller == "lockstep", domain)
+                stepping_cpu.start(n.process.pid for n in nodes)
                 _named(nodes, watch.DYNAMICS).process.send_signal(signal.SIGUSR1)
-                _watch(nodes, scenario, options)
+                _watch(nodes, scenario, options, stepping_cpu)
                 _wait_recorder(nodes, 30.0)
             except BaseException:
                 _stop(nodes)
@@ -270,6 +276,7 @@ def run(
         metrics=metrics,
         peak_rss=peak_rss,
         measuring_points=vehicle.measuring_points,
+        stepping_cpu=stepping_cpu.total(),
     )
 
 
@@ -426,13 +433,14 @@ def _wait_ready(nodes: list[NodeProcess], timeout: float, lockstep: bool, domain
         time.sleep(0.05)
 
 
-def _watch(nodes: list[NodeProcess], scenario: Scenario, options: RunOptions) -> None:
+def _watch(nodes: list[NodeProcess], scenario: Scenario, options: RunOptions, cpu: SteppingCpu) -> None:
     dynamics = _named(nodes, watch.DYNAMICS)
     duration = scenario.run.duration
     shown = 0.0
     last = time.monotonic()
     clock = watch.StallClock(0, time.monotonic())
     while True:
+        cpu.sample()  # before `observe` reaps a node that exited: its /proc entry goes with it
         seen = [observe(n) for n in nodes]
         now = next(o for o in seen if o.name == watch.DYNAMICS)
         stopped = frozenset(o.name for o in seen if o.stopped)

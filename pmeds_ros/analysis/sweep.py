@@ -116,6 +116,7 @@ class CaseResult:
     wall_time: float  # s
     host: str  # the worker's host
     pid: int  # the worker's process
+    stepping_cpu: float | None = None  # CPU s of the case's node processes while stepping (RunReport)
 
 
 def run_one(run: SweepRun, bag_dir: Path) -> CaseResult:
@@ -137,7 +138,7 @@ def run_one(run: SweepRun, bag_dir: Path) -> CaseResult:
         (attempt / run_files(final).name).rename(run_files(final))
         (attempt / run.name).rename(final)  # last: a complete bag under the case's name means done
     shutil.rmtree(attempt)
-    return CaseResult(run.name, report.wall_time, socket.gethostname(), os.getpid())
+    return CaseResult(run.name, report.wall_time, socket.gethostname(), os.getpid(), report.stepping_cpu)
 
 
 def execute_sweep(

@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from pmeds_ros.bagio import read_messages
-from pmeds_ros.benchmarks import endurance, long_runs, teardown
+from pmeds_ros.benchmarks import attach, endurance, long_runs, sweep, teardown
 from pmeds_ros.benchmarks.goals import Direction, Figure, Goal, goal_lines
 from pmeds_ros.commands.argument_types import positive_seconds
 from pmeds_ros.config import (
@@ -33,10 +33,12 @@ from pmeds_ros.nodes.context import default_track_blocks
 from pmeds_ros.orchestrator import RunOptions, domain_lock, lower_priority, node_environment
 from pmeds_ros.orchestrator import run as run_graph
 from pmeds_ros.physics.electromagnetics.end_damping import end_damping_force
-from pmeds_ros.physics.electromagnetics.force_tables import load_tables
+from pmeds_ros.physics.electromagnetics.force_tables import ForceTables, load_tables
 from pmeds_ros.physics.electromagnetics.levitation import track_forces
 from pmeds_ros.physics.scenario import Scenario
+from pmeds_ros.physics.simulation.block_step import Rig
 from pmeds_ros.physics.simulation.monolithic import prepare, simulate_metrics
+from pmeds_ros.physics.track.irregularity import ExcitationSource
 
 HELP = "benchmark the force tables, the node graph, the full car, long runs or the teardown and print the figures"
 DESCRIPTION = (
@@ -58,6 +60,10 @@ DESCRIPTION = (
     "scenarios for --duration s; exit status 1 if any run was ended by a gap event (touchdown, lift-off). "
     "`teardown`: --runs runs of the full car at real time whose orchestrator is SIGKILLed while stepping; the seconds "
     f"each node took to exit after it; goal: every node gone within {teardown.TEARDOWN_LIMIT:g} s. "
+    "`sweep`: the sweep (config/sweep.yaml) of this tree against that of --baseline (a git worktree run with "
+    "this interpreter), back to back, and against the CPU its cases spend stepping; goals: "
+    + "; ".join(g.label.format_map(g.placeholders) for g in sweep.GOALS)
+    + ". `attach`: how soon `run --attach` starts stepping (n/a until the command exists). "
     "Each benchmark ends with its goals, each PASS, FAIL or n/a."
 )
 
@@ -66,6 +72,7 @@ DESCRIPTION = (
 FORCES_UNITS = 48  # magnet units per call the force-table goal is for (the default --units)
 TABLE_CALL = 30.0  # us per call for FORCES_UNITS units at one forward speed, at most
 MONOLITHIC_CAR = 100.0  # real-time factor of the monolithic car, at least
+GRAPH_OVER_MONOLITHIC = 0.5  # graph with recording / monolithic runner, in the same run, at least
 GRAPH_OVER_BARE = 0.80  # graph / bare chain of the same processes and messages, at least
 BLOCKS_OVER_PER_STEP = 10.0  # single unit through the graph: in blocks / an exchange every step, at least
 GRAPH_MODES = ("blocks", "per step")  # `bench graph`: exchanges in blocks (the default), every step
@@ -97,6 +104,15 @@ CAR_GOALS = (
         ratio_of="median over the runs of the graph's real-time factor / the bare chain's beside it",
         value_format=".3f",
     ),
+    Goal(
+        label=f"graph with recording / monolithic >= {GRAPH_OVER_MONOLITHIC:g}",
+        figure="graph_over_monolithic",
+        bound=GRAPH_OVER_MONOLITHIC,
+        direction=Direction.AT_LEAST,
+        ratio_of="median over the runs of the graph's real-time factor while stepping / the monolithic runner's "
+        "beside it",
+        value_format=".3f",
+    ),
 )
 GRAPH_GOALS = (
     *(
@@ -118,6 +134,15 @@ GRAPH_GOALS = (
         ratio_of="median over the runs of the graph's real-time factor in blocks / with an exchange every step",
         value_format=".1f",
     ),
+    Goal(
+        label=f"blocks: graph with recording / monolithic >= {GRAPH_OVER_MONOLITHIC:g}",
+        figure="blocks_over_monolithic",
+        bound=GRAPH_OVER_MONOLITHIC,
+        direction=Direction.AT_LEAST,
+        ratio_of="median over the runs of the graph's real-time factor in blocks while stepping / the monolithic "
+        "runner's beside it",
+        value_format=".3f",
+    ),
 )
 
 
@@ -134,11 +159,15 @@ def car_figures(mono: Sequence[float], graph: Sequence[float], bare: Sequence[fl
     return {
         "monolithic_real_time_factor": Figure(float(np.median(mono))),
         "graph_over_bare_chain": Figure(float(np.median(np.array(graph) / np.array(bare)))),
+        "graph_over_monolithic": Figure(float(np.median(np.array(graph) / np.array(mono)))),
     }
 
 
-def graph_figures(graph: Mapping[str, Sequence[float]], bare: Mapping[str, Sequence[float]]) -> dict[str, Figure]:
-    """The figures GRAPH_GOALS read, from each run's real-time factors per mode (GRAPH_MODES)."""
+def graph_figures(
+    graph: Mapping[str, Sequence[float]], bare: Mapping[str, Sequence[float]], mono: Sequence[float] = ()
+) -> dict[str, Figure]:
+    """The figures GRAPH_GOALS read, from each run's real-time factors per mode (GRAPH_MODES)
+    and the monolithic runner's of the single unit (one per run; none: not measured)."""
     found = {
         f"graph_over_bare_chain_{mode.replace(' ', '_')}": Figure(
             float(np.median(np.array(graph[mode]) / np.array(bare[mode])))
@@ -146,6 +175,8 @@ def graph_figures(graph: Mapping[str, Sequence[float]], bare: Mapping[str, Seque
         for mode in GRAPH_MODES
     }
     found["blocks_over_per_step"] = Figure(float(np.median(np.array(graph["blocks"]) / np.array(graph["per step"]))))
+    if len(mono):
+        found["blocks_over_monolithic"] = Figure(float(np.median(np.array(graph["blocks"]) / np.array(mono))))
     return found
 
 
@@ -154,14 +185,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "what",
         nargs="?",
         default="forces",
-        choices=["forces", "graph", "car", "long", "endurance", "teardown"],
+        choices=["forces", "graph", "car", "long", "endurance", "teardown", "sweep", "attach"],
         help="forces: the force tables; graph: the node graph on the single-unit rig against a bare "
         "4-process ping-pong chain with the same messages, in the same run; car: the full car at 1 kHz "
         "physics and 110 m/s, monolithic runner and node graph with recording; long: the full car through "
         "the graph at each of --durations, memory, time and bag size per simulated second; endurance: the default "
         "scenarios at 50, 80 and 110 m/s and every case of --sweep, monolithic, for --duration s each (default 600), "
         "each finished or ended by the gap event it names, with its gap extremes; teardown: the seconds each node "
-        "takes to exit after its orchestrator is SIGKILLed (default: %(default)s)",
+        "takes to exit after its orchestrator is SIGKILLed; sweep: the sweep against --baseline's and its stepping "
+        "CPU; attach: the start of `run --attach` (default: %(default)s)",
     )
     parser.add_argument(
         "--duration",
@@ -204,6 +236,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--repeat", type=int, default=7, help="timing repeats; the minimum is reported (default: %(default)s)"
     )
+    sweep.add_sweep_arguments(parser)
 
 
 def machine() -> str:
@@ -216,6 +249,10 @@ def machine() -> str:
 def execute(args: argparse.Namespace) -> int:
     if args.what == "teardown":
         return teardown.bench_teardown("vehicle", args.runs, machine())
+    if args.what == "sweep":
+        return sweep.bench_sweep(args.baseline, args.cases, args.workers, machine())
+    if args.what == "attach":
+        return attach.bench_attach(machine())
     if args.what == "endurance":
         return endurance.bench_endurance(args.duration or 600.0, args.sweep, machine())
     if args.duration is None:
@@ -243,12 +280,7 @@ def bench_car(args: argparse.Namespace) -> int:
     mono, graph, bare = [], [], []
     with tempfile.TemporaryDirectory(prefix="pmeds-bench-") as tmp:
         for i in range(args.runs):
-            started = time.perf_counter()
-            prepared = prepare(scenario, tables)
-            setup = time.perf_counter() - started
-            started = time.perf_counter()
-            simulate_metrics(scenario, tables, prepared=prepared)
-            stepping = time.perf_counter() - started
+            prepared, setup, stepping = monolithic_timing(scenario, tables)
             mono.append(run_.duration / stepping)
             report = run_graph(scenario, resolved, RunOptions(bag_dir=Path(tmp), name=f"car-{i}", quiet=True))
             steps_per_s, n_dof = graph_steps_per_second(report.bag)
@@ -266,6 +298,16 @@ def bench_car(args: argparse.Namespace) -> int:
     print(f"graph / monolithic: {float(np.median(np.array(graph) / np.array(mono))):.3f}")
     print("\n".join(goal_lines(CAR_GOALS, car_figures(mono, graph, bare))))
     return 0
+
+
+def monolithic_timing(scenario: Scenario, tables: ForceTables) -> tuple[tuple[Rig, ExcitationSource], float, float]:
+    """(what `prepare` made, its set-up s, stepping s) of one monolithic run of `scenario`."""
+    started = time.perf_counter()
+    prepared = prepare(scenario, tables)
+    setup = time.perf_counter() - started
+    started = time.perf_counter()
+    simulate_metrics(scenario, tables, prepared=prepared)
+    return prepared, setup, time.perf_counter() - started
 
 
 def bare_chain_for(scenario: Scenario, n_dof: int, n_units: int) -> float:
@@ -384,8 +426,10 @@ def bench_graph(args: argparse.Namespace) -> int:
     )
     graph: dict[str, list[float]] = {m: [] for m in modes}
     bare: dict[str, list[float]] = {m: [] for m in modes}
+    mono: list[float] = []
     with tempfile.TemporaryDirectory(prefix="pmeds-bench-") as tmp:
         for i in range(args.runs):
+            mono.append(single_unit_monolithic(base))
             for mode, coupling in modes.items():
                 overrides = [f"run.duration={args.duration}", f"run.coupling_steps={coupling}"]
                 scenario, resolved = load_scenario(DEFAULT_SCENARIO, overrides)
@@ -408,5 +452,18 @@ def bench_graph(args: argparse.Namespace) -> int:
         )
     speedup = float(np.median(g["blocks"] / g["per step"]))
     print(f"blocks / per step through the graph: {speedup:.1f}x")
-    print("\n".join(goal_lines(GRAPH_GOALS, graph_figures(graph, bare))))
+    print(
+        f"monolithic {float(np.median(mono)):.1f}x real time; blocks through the graph / monolithic: "
+        f"{float(np.median(g['blocks'] / np.array(mono))):.3f}"
+    )
+    print("\n".join(goal_lines(GRAPH_GOALS, graph_figures(graph, bare, mono))))
     return 0
+
+
+def single_unit_monolithic(scenario: Scenario) -> float:
+    """Real-time factor while stepping of the monolithic runner on `scenario` (the single
+    unit of `bench graph`, exchanging in blocks as the graph's default does); printed."""
+    _, setup, stepping = monolithic_timing(scenario, load_tables(scenario.electromagnetics))
+    factor = scenario.run.duration / stepping
+    print(f"  monolithic: set-up {setup:.2f} s, stepping {stepping:.2f} s -> real-time factor {factor:.1f}")
+    return factor

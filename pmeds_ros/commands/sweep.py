@@ -25,6 +25,7 @@ from pmeds_ros.config import CONFIG_DIR, parse_yaml, validate
 from pmeds_ros.interface.exit_codes import ExitCode
 from pmeds_ros.interface.topics import RUN_CONFIG
 from pmeds_ros.physics.scenario import Scenario
+from pmeds_ros.process_cpu import stepping_cpu_line
 
 DEFAULT_SWEEP = CONFIG_DIR / "sweep.yaml"
 
@@ -105,6 +106,7 @@ def execute(args: argparse.Namespace) -> int:
     print(
         f"{ran} runs made on {len(hosts)} host(s) {', '.join(hosts)}, {skipped} complete from before, {wall:.0f} s wall"
     )
+    print(stepping_cpu_line([r.stepping_cpu for r in results]))
     print(f"report: {report}")
     for p in written:
         print(f"  {p}")

@@ -136,12 +136,16 @@ def test_bench_forces_car_and_graph_compute_every_figure_their_goals_read() -> N
     car = bench.car_figures([27.4, 27.7, 12.2], [7.21, 7.03, 7.20], [17.63, 17.82, 16.79])
     assert set(car) == _figures_of(bench.CAR_GOALS)
     assert car["monolithic_real_time_factor"].value == 27.4
-    assert [evaluate(g, car).verdict for g in bench.CAR_GOALS] == [Verdict.FAIL, Verdict.FAIL]
+    assert [evaluate(g, car).verdict for g in bench.CAR_GOALS] == [Verdict.FAIL, Verdict.FAIL, Verdict.FAIL]
+    assert car["graph_over_monolithic"].value == pytest.approx(7.21 / 27.4)  # the median of each run's ratio
 
     runs = {"blocks": [9.22, 8.70, 9.85], "per step": [1.04, 1.07, 1.10]}
     bare = {"blocks": [16.7, 17.9, 20.2], "per step": [1.96, 2.06, 2.14]}
-    graph = bench.graph_figures(runs, bare)
+    graph = bench.graph_figures(runs, bare, [30.1, 28.0, 31.5])
     assert set(graph) == _figures_of(bench.GRAPH_GOALS)
+    assert graph["blocks_over_monolithic"].value == pytest.approx(8.70 / 28.0)  # the median of each run's ratio
+    without = bench.graph_figures(runs, bare)  # no monolithic runs: that goal is n/a
+    assert evaluate(bench.GRAPH_GOALS[-1], without).verdict is Verdict.NOT_APPLICABLE
     assert graph["blocks_over_per_step"].value == 9.22 / 1.04  # the median of the ratios of each pair of runs
 
 
