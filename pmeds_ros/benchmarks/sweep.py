@@ -22,6 +22,7 @@ import contextlib
 import json
 import os
 import re
+import resource
 import subprocess
 import sys
 import tempfile
@@ -34,6 +35,7 @@ import yaml
 
 import pmeds_ros
 from pmeds_ros.benchmarks.goals import Direction, Figure, Goal, goal_lines
+from pmeds_ros.commands.argument_types import at_least
 from pmeds_ros.interface.exit_codes import ExitCode
 from pmeds_ros.process_cpu import STEPPING_CPU
 
@@ -73,6 +75,9 @@ class SweepTiming:
     cases: int  # runs it made
     stepping_cpu: float | None  # CPU s of its cases while stepping, summed; None where the tree does not say
     load: tuple[float, float]  # 1-minute load average before and after
+    # CPU s of the whole command (every process it started, reaped: cluster, workers, nodes);
+    # unlike the wall, it hardly depends on what else loads the machine
+    cpu: float | None = None
 
 
 def add_sweep_arguments(parser: argparse.ArgumentParser) -> None:
@@ -84,7 +89,7 @@ def add_sweep_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--cases",
-        type=int,
+        type=at_least(1),
         default=None,
         metavar="N",
         help="sweep: run about N cases of the sweep (the smallest cut of its speeds, loads and designs that holds N), "
@@ -92,7 +97,7 @@ def add_sweep_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--workers",
-        type=int,
+        type=at_least(1),
         default=os.cpu_count() or 1,
         help="sweep: worker processes of each sweep's embedded cluster (default: the machine's cores, %(default)s)",
     )
@@ -194,11 +199,13 @@ def time_sweep(label: str, tree: Path, out: Path, wanted: int | None, workers: i
     command = [sys.executable, "-m", "pmeds_ros.cli", "sweep", *overrides, "--out", str(out), "--quiet"]
     command += ["--workers", str(workers)]
     load = os.getloadavg()[0]
+    before = _children_cpu()
     started = time.perf_counter()
     done = subprocess.run(
         command, capture_output=True, text=True, env=env, cwd=out.parent, timeout=SWEEP_TIMEOUT, check=False
     )
     wall = time.perf_counter() - started
+    cpu_all = _children_cpu() - before
     if done.returncode != 0:
         tail = " | ".join((done.stdout + done.stderr).strip().splitlines()[-3:])
         raise RuntimeError(f"the sweep of {label} failed (exit status {done.returncode}): {tail}")
@@ -210,7 +217,14 @@ def time_sweep(label: str, tree: Path, out: Path, wanted: int | None, workers: i
         int(made.group(1)) if made else 0,
         float(cpu.group(1)) if cpu else None,
         (load, os.getloadavg()[0]),
+        cpu_all,
     )
+
+
+def _children_cpu() -> float:
+    """User + system CPU s of this process's reaped descendants so far."""
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
 
 
 def timing_line(t: SweepTiming, workers: int) -> str:
@@ -220,8 +234,12 @@ def timing_line(t: SweepTiming, workers: int) -> str:
         if t.stepping_cpu is not None
         else "stepping CPU not reported by that tree"
     )
+    whole = ""
+    if t.cpu is not None:
+        whole = f"; CPU of the whole command {t.cpu:.1f} s ({t.cpu / max(t.cases, 1):.2f} s a case"
+        whole += f", of which stepping {t.stepping_cpu / t.cpu:.0%})" if t.stepping_cpu is not None else ")"
     return (
-        f"  {t.label}: {t.cases} runs, {t.wall:.1f} s wall ({t.wall / max(t.cases, 1):.2f} s a case), {cpu}; "
+        f"  {t.label}: {t.cases} runs, {t.wall:.1f} s wall ({t.wall / max(t.cases, 1):.2f} s a case), {cpu}{whole}; "
         f"load average {t.load[0]:.2f} before, {t.load[1]:.2f} after"
     )
 
@@ -250,7 +268,11 @@ def bench_sweep(baseline: str, wanted: int | None, workers: int, machine: str) -
     if first.cases != second.cases:
         print(f"pmeds-ros bench sweep: the baseline made {first.cases} runs, this tree {second.cases}")
         return ExitCode.FAILED
-    print(f"this tree / baseline, sweep wall: {second.wall / first.wall:.2f}")
+    print(f"this tree / baseline, sweep wall: {second.wall / first.wall:.2f}", end="")
+    if first.cpu and second.cpu:
+        print(f"; CPU of the whole command: {second.cpu / first.cpu:.2f} (for information: the load hardly moves it)")
+    else:
+        print()
     print(
         "\n".join(
             goal_lines(GOALS, figures(second, first, workers, full), "goals (ratios measured in this invocation):")

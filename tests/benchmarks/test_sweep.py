@@ -117,3 +117,16 @@ def test_the_attach_goal_is_n_a_while_the_option_does_not_exist() -> None:
         "  `run --attach` steps within 1 s of the command: n/a (`pmeds-ros run --attach` does not exist yet)"
     )
     assert evaluate(goal, attach.figures(attach.has_attach())).verdict is Verdict.NOT_APPLICABLE
+
+
+def test_a_sweep_line_gives_the_stepping_share_of_the_whole_command_cpu() -> None:
+    timing = sweep.SweepTiming("this tree", 100.0, 4, 10.0, (2.0, 3.0), 40.0)
+    assert sweep.timing_line(timing, 2) == (
+        "  this tree: 4 runs, 100.0 s wall (25.00 s a case), stepping CPU 10.0 s (2.50 s a case; / 2 workers = "
+        "5.0 s); CPU of the whole command 40.0 s (10.00 s a case, of which stepping 25%); load average 2.00 before, "
+        "3.00 after"
+    )
+    old = sweep.SweepTiming("baseline", 100.0, 4, None, (2.0, 3.0), 40.0)
+    assert "stepping CPU not reported by that tree; CPU of the whole command 40.0 s (10.00 s a case)" in (
+        sweep.timing_line(old, 2)
+    )
