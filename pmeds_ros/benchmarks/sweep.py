@@ -76,7 +76,7 @@ class SweepTiming:
     stepping_cpu: float | None  # CPU s of its cases while stepping, summed; None where the tree does not say
     load: tuple[float, float]  # 1-minute load average before and after
     # CPU s of the whole command (every process it started, reaped: cluster, workers, nodes);
-    # unlike the wall, it hardly depends on what else loads the machine
+    # less moved than the wall by what else loads the machine, but not unmoved (waits that poll)
     cpu: float | None = None
 
 
@@ -270,7 +270,7 @@ def bench_sweep(baseline: str, wanted: int | None, workers: int, machine: str) -
         return ExitCode.FAILED
     print(f"this tree / baseline, sweep wall: {second.wall / first.wall:.2f}", end="")
     if first.cpu and second.cpu:
-        print(f"; CPU of the whole command: {second.cpu / first.cpu:.2f} (for information: the load hardly moves it)")
+        print(f"; CPU of the whole command: {second.cpu / first.cpu:.2f} (for information)")
     else:
         print()
     print(
