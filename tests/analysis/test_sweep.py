@@ -11,6 +11,7 @@ import pytest
 
 from pmeds_ros.config import CONFIG_DIR, load_scenario
 from pmeds_ros.physics.electromagnetics.force_tables import load_tables
+from pmeds_ros.process_cpu import STEPPING_CPU
 from tests.conftest import cli
 
 pytestmark = pytest.mark.graph  # real node processes: the slow tier
@@ -21,6 +22,8 @@ def test_small_sweep_end_to_end_and_resumes(tmp_path: Path) -> None:
     result = cli(*args, "--out", str(tmp_path), "--workers", "2", "--quiet")
     assert result.returncode == 0, result.stdout + result.stderr
     assert "4 runs made on 1 host(s)" in result.stdout and "0 complete from before" in result.stdout
+    stepping = STEPPING_CPU.search(result.stdout)  # what `bench sweep` reads
+    assert stepping is not None and float(stepping.group(1)) > 0.0 and stepping.group(2) == "4"
     report = (tmp_path / "report.md").read_text()
     assert "Results next to the paper" in report and "fig21_car_body_vs_speed.png" in report
     for n in (21, 22, 23, 24, 25):
