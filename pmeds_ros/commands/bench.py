@@ -63,7 +63,8 @@ DESCRIPTION = (
     "`sweep`: the sweep (config/sweep.yaml) of this tree against that of --baseline (a git worktree run with "
     "this interpreter), back to back, and against the CPU its cases spend stepping; goals: "
     + "; ".join(g.label.format_map(g.placeholders) for g in sweep.GOALS)
-    + ". `attach`: how soon `run --attach` starts stepping (n/a until the command exists). "
+    + ". `attach`: how soon `run --attach` starts stepping on a `pmeds-ros serve` (an upper bound: the whole "
+    "command of a short run less its stepping; n/a while the bound is above the goal or the option is missing). "
     "Each benchmark ends with its goals, each PASS, FAIL or n/a."
 )
 
@@ -208,7 +209,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="endurance: the sweep whose cases run (default: %(default)s)",
     )
     parser.add_argument(
-        "--runs", type=int, default=2, help="graph, car: (pairs of) runs; teardown: runs (default: %(default)s)"
+        "--runs",
+        type=int,
+        default=2,
+        help="graph, car: (pairs of) runs; teardown: runs; attach: measured attached runs (default: %(default)s)",
     )
     parser.add_argument(
         "--durations",
@@ -252,7 +256,7 @@ def execute(args: argparse.Namespace) -> int:
     if args.what == "sweep":
         return sweep.bench_sweep(args.baseline, args.cases, args.workers, machine())
     if args.what == "attach":
-        return attach.bench_attach(machine())
+        return attach.bench_attach(args.runs, machine())
     if args.what == "endurance":
         return endurance.bench_endurance(args.duration or 600.0, args.sweep, machine())
     if args.duration is None:

@@ -116,7 +116,15 @@ def test_the_attach_goal_is_n_a_while_the_option_does_not_exist() -> None:
     assert evaluate(goal, attach.figures(False)).line == (
         "  `run --attach` steps within 1 s of the command: n/a (`pmeds-ros run --attach` does not exist yet)"
     )
-    assert evaluate(goal, attach.figures(attach.has_attach())).verdict is Verdict.NOT_APPLICABLE
+    assert evaluate(goal, attach.figures(True)).line.endswith("n/a (no attached run was measured)")
+
+
+def test_the_attach_goal_passes_on_a_bound_within_it_and_is_undecided_above() -> None:
+    (goal,) = attach.GOALS
+    within = evaluate(goal, attach.figures(True, [0.4, 0.9]))
+    assert within.verdict is Verdict.PASS and "slowest 0.90 s of 2, an upper bound" in within.line
+    above = evaluate(goal, attach.figures(True, [0.4, 5.08]))
+    assert above.verdict is Verdict.NOT_APPLICABLE and "undecided: slowest 5.08 s of 2" in above.line
 
 
 def test_a_sweep_line_gives_the_stepping_share_of_the_whole_command_cpu() -> None:
