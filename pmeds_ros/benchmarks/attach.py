@@ -107,8 +107,18 @@ def bench_attach(runs: int, machine: str) -> int:
                 server.communicate(timeout=60)
             except subprocess.TimeoutExpired:
                 server.kill()
-    a, c = statistics.median(attached), statistics.median(cold)
-    print(f"median: attached {a:.2f} s, cold {c:.2f} s (attached / cold {a / c:.2f})")
-    figures = {"attach_start": Figure(a)}
-    print("\n".join(goal_lines(GOALS, figures)))
+    print("\n".join(goal_lines(GOALS, figures(attached, cold))))
     return 0
+
+
+def figures(attached: Sequence[float], cold: Sequence[float]) -> dict[str, Figure]:
+    """The figure GOALS read: the median of the attached runs' seconds to their first step,
+    with the cold runs' beside it."""
+    if not attached:
+        return {"attach_start": Figure(None, "no attached run was measured")}
+    a = statistics.median(attached)
+    note = f"median {a:.2f} s of {len(attached)}"
+    if cold:
+        c = statistics.median(cold)
+        note += f"; cold {c:.2f} s, attached / cold {a / c:.2f}"
+    return {"attach_start": Figure(a, note)}
