@@ -34,10 +34,10 @@ from pmeds_ros.interface.plan import PlannedNode, RunPlaces, plan_run
 from pmeds_ros.interface.scene import body_points
 from pmeds_ros.interface.topics import VEHICLE_STATE
 from pmeds_ros.nodes.supervision import PARENT_ENV
-from pmeds_ros.physics.electromagnetics.force_tables import load_tables
 from pmeds_ros.physics.scenario import Scenario
 from pmeds_ros.physics.vehicles.vehicle import MeasuringPoint
 from pmeds_ros.preflight import RunPlace, check_run
+from pmeds_ros.tables import load_tables_shown
 
 DOMAIN_RANGE = range(1, 102)  # ROS 2 domain IDs that map to valid ports on Linux
 
@@ -202,7 +202,7 @@ def run(
 ) -> RunReport:
     """Run the scenario through the node graph of the table `specs` (interface.nodes: the
     rig's by default; a caller may add rows) and record it; raises RunError on failure."""
-    tables = load_tables(scenario.electromagnetics)  # build the cache once here, not in every node
+    tables = load_tables_shown(scenario.electromagnetics, options.quiet)  # built once here, not per node
     default = f"{scenario.run.name}-{datetime.now().strftime('%Y%m%d-%H%M%S')}"
     name = options.name if options.name is not None else default  # '' is refused by check_run, not replaced
     place = RunPlace(

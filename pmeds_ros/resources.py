@@ -33,6 +33,9 @@ ELECTROMAGNETICS = CONFIG_DIR / "electromagnetics.yaml"  # the magnet unit's mod
 SWEEP = CONFIG_DIR / "sweep.yaml"  # the paper's study (`pmeds-ros sweep`)
 DESIGN_GRID = CONFIG_DIR / "design_grid.yaml"  # the end-damping design grid (`pmeds-ros design --grid`)
 FOXGLOVE_LAYOUT = CONFIG_DIR / "foxglove_layout.json"  # the Foxglove layout of the rig (`pmeds-ros view`)
+# the force tables of the shipped scenarios' models (`pmeds_ros/tables.py`; `pmeds-ros tables --ship`), a folder of
+# the package itself (not a link: they are built from the package's code)
+SHIPPED_TABLES = _shipped("tables")
 
 
 def scenario_path(text: str) -> Path:

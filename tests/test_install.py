@@ -3,8 +3,8 @@ virtual environment, the message package built into it, then runs from a folder 
 the checkout, which read the configurations and message definitions the wheel ships.
 
 The dependencies come from the package index (the first install on a machine downloads
-them; pip's cache may help). The force tables come from the user's cache, which is keyed
-by content, so the installed copy of the code finds the tables the checkout built.
+them; pip's cache may help). The force tables of the shipped scenarios ship in the wheel:
+the runs get an empty cache folder of their own, and build nothing into it.
 """
 
 from __future__ import annotations
@@ -59,6 +59,8 @@ def test_a_non_editable_install_runs_anywhere_from_its_own_data(tmp_path: Path) 
     venv = tmp_path / "venv"
     subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True)
     env = fresh_environment(venv)
+    cache = tmp_path / "cache"  # the force tables' cache of the installed rig: stays empty
+    env["PMEDS_ROS_CACHE_DIR"] = str(cache)
     elsewhere = tmp_path / "elsewhere"
     elsewhere.mkdir()
     python, pmeds_ros = venv / "bin" / "python", venv / "bin" / "pmeds-ros"
@@ -102,4 +104,5 @@ def test_a_non_editable_install_runs_anywhere_from_its_own_data(tmp_path: Path) 
     )
     (car,) = (m.parent for m in (elsewhere / "bags").glob("*/metadata.yaml") if m.parent != bag)
     assert car.name.startswith("car-") and bag_problem(car) is None  # the shipped scenario, by its name
+    assert not cache.exists() or not any(cache.iterdir())  # the wheel's own tables served: nothing built
     shutil.rmtree(venv)  # about 0.8 GB; kept when the test fails

@@ -28,8 +28,9 @@ from pmeds_ros.bagio import bag_complete, bag_problem, final_metrics
 from pmeds_ros.config import apply_override, load_scenario, read_yaml, validate
 from pmeds_ros.orchestrator import RunOptions, run_files
 from pmeds_ros.orchestrator import run as run_graph
-from pmeds_ros.physics.electromagnetics.force_tables import load_tables
+from pmeds_ros.physics.electromagnetics.force_tables import load_tables, table_key
 from pmeds_ros.physics.simulation.block_step import build_vehicle
+from pmeds_ros.tables import load_tables_shown
 
 Design = Literal[
     "damped", "original"
@@ -92,6 +93,19 @@ def sweep_runs(spec: SweepSpec, scenario: Path) -> list[SweepRun]:
         )
         runs.append(SweepRun(speed, load, design, scenario, overrides, seed))
     return runs
+
+
+def prepare_tables(runs: list[SweepRun], quiet: bool = False) -> None:
+    """Load the force tables of every case's electromagnetics model here, once, before any case
+    starts: a model without shipped or cached tables is built with a progress line on stdout
+    (none when `quiet`, `tables.load_tables_shown`), and the workers that share this cache
+    folder then read it instead of each building it silently."""
+    models = {}
+    for r in runs:
+        model = load_scenario(r.scenario, list(r.overrides))[0].electromagnetics
+        models[table_key(model)] = model
+    for model in models.values():
+        load_tables_shown(model, quiet)
 
 
 def lock_output(out: Path) -> IO[str]:

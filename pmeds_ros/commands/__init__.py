@@ -2,4 +2,4 @@
 DESCRIPTION (for `pmeds-ros VERB --help`), `add_arguments(parser)` and
 `execute(args) -> exit status`. A new verb is one module here plus its name below."""
 
-COMMANDS = ("run", "play", "analyze", "sweep", "modes", "design", "topic", "view", "bench")
+COMMANDS = ("run", "play", "analyze", "sweep", "modes", "design", "topic", "view", "bench", "tables")

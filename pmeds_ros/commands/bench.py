@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from pmeds_ros.bagio import read_messages
-from pmeds_ros.benchmarks import endurance, long_runs, teardown
+from pmeds_ros.benchmarks import endurance, first_run, long_runs, teardown
 from pmeds_ros.benchmarks.goals import Direction, Figure, Goal, goal_lines
 from pmeds_ros.commands.argument_types import positive_seconds
 from pmeds_ros.config import (
@@ -154,14 +154,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "what",
         nargs="?",
         default="forces",
-        choices=["forces", "graph", "car", "long", "endurance", "teardown"],
+        choices=["forces", "graph", "car", "long", "endurance", "teardown", "first-run"],
         help="forces: the force tables; graph: the node graph on the single-unit rig against a bare "
         "4-process ping-pong chain with the same messages, in the same run; car: the full car at 1 kHz "
         "physics and 110 m/s, monolithic runner and node graph with recording; long: the full car through "
         "the graph at each of --durations, memory, time and bag size per simulated second; endurance: the default "
         "scenarios at 50, 80 and 110 m/s and every case of --sweep, monolithic, for --duration s each (default 600), "
         "each finished or ended by the gap event it names, with its gap extremes; teardown: the seconds each node "
-        "takes to exit after its orchestrator is SIGKILLed (default: %(default)s)",
+        "takes to exit after its orchestrator is SIGKILLed; first-run: the single-unit rig with an empty force-table "
+        "cache against the same run warm, and a table build's peak memory (`pmeds_ros/benchmarks/first_run.py`) "
+        "(default: %(default)s)",
     )
     parser.add_argument(
         "--duration",
@@ -216,6 +218,8 @@ def machine() -> str:
 def execute(args: argparse.Namespace) -> int:
     if args.what == "teardown":
         return teardown.bench_teardown("vehicle", args.runs, machine())
+    if args.what == "first-run":
+        return first_run.bench_first_run("single_unit", args.duration or 5.0, machine())
     if args.what == "endurance":
         return endurance.bench_endurance(args.duration or 600.0, args.sweep, machine())
     if args.duration is None:

@@ -14,7 +14,7 @@ from tqdm import tqdm
 
 from pmeds_ros.analysis.intervals import case_means
 from pmeds_ros.analysis.report import write_report
-from pmeds_ros.analysis.sweep import collect, execute_sweep, load_sweep, lock_output, sweep_runs
+from pmeds_ros.analysis.sweep import collect, execute_sweep, load_sweep, lock_output, prepare_tables, sweep_runs
 from pmeds_ros.analysis.sweep_figures import all_figures
 from pmeds_ros.analysis.tables import write_tables
 from pmeds_ros.bagio import read_messages
@@ -71,6 +71,7 @@ def execute(args: argparse.Namespace) -> int:
         print(f"pmeds-ros sweep: {exc}")
         return ExitCode.FAILED
     started = time.perf_counter()
+    prepare_tables(runs, args.quiet)  # a first use's build shows its progress here, not silently in the workers
     try:
         with study_client(args) as (client, where):
             print(f"sweep {spec.name}: {len(runs)} runs of {spec.duration:g} s on {where} -> {out}", flush=True)

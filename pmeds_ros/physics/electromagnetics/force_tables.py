@@ -244,8 +244,10 @@ def table_key(model: Electromagnetics) -> str:
 
 
 def build_tables(model: Electromagnetics, progress: Callable[[int, int], None] | None = None) -> dict[str, FloatArray]:
-    """Compute the tables from the model (seconds to a minute). `progress(done, total)`
-    is called after each block of speeds."""
+    """Compute the tables from the model (about a minute; a few hundred MB at most).
+    `progress(done, total)` is called before the first step (done = 0) and after each:
+    each block of speeds of the track forces, the heave damping, the sway damping, the end
+    damping."""
     grid = model.tables
     gaps = np.linspace(grid.gap_min, grid.gap_max, grid.n_gaps)
     q = np.linspace(0.0, np.arcsinh(grid.speed_max / grid.speed_scale), grid.n_speeds)
@@ -254,16 +256,24 @@ def build_tables(model: Electromagnetics, progress: Callable[[int, int], None] |
     relative = np.linspace(0.0, grid.relative_speed_max, grid.n_relative_speeds)
     plate = model.track.plate()
     blocks = np.array_split(np.arange(speeds.size), max(1, speeds.size // 8))
+    steps = len(blocks) + 3  # the track forces' blocks, the heave damping, the sway damping, the end damping
+    if progress:
+        progress(0, steps)
     parts: list[dict[str, FloatArray]] = []
     for n, block in enumerate(blocks):
         parts.append(track_force_map(model.array, plate, gaps, speeds[block], model.spectral))
         if progress:
-            progress(n + 1, len(blocks) + 1)
+            progress(n + 1, steps)
     data: dict[str, FloatArray] = {name: np.concatenate([p[name] for p in parts], axis=1) for name in parts[0]}
     nodes = heave_nodes(model.array, float(gaps.min()), model.spectral)
     data["heave_damping"], _ = plate_heave_damping_limit(nodes, plate, gaps, speeds)
+    if progress:
+        progress(len(blocks) + 1, steps)
     # on the graded nodes, like the heave damping: the uniform ones were 2 % off at 110 m/s
     data["lateral_damping"] = plate_sway_damping_limit(nodes, plate, gaps, speeds)
+    if progress:
+        progress(len(blocks) + 2, steps)
+    del nodes  # 1.4 million nodes: not held through the end damping's map
     # the lateral and heave damping's derivatives: second-order differences (secondary channels)
     for channel in ("lateral_damping", "heave_damping"):
         data[channel + "_dgap"] = np.gradient(data[channel], gaps, axis=0)
@@ -275,7 +285,7 @@ def build_tables(model: Electromagnetics, progress: Callable[[int, int], None] |
     else:
         data["damping"] = data["damping_dspeed"] = np.zeros_like(relative)
     if progress:
-        progress(len(blocks) + 1, len(blocks) + 1)
+        progress(steps, steps)
     data.update(
         gaps=gaps,
         speeds=speeds,

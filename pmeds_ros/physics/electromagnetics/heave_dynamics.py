@@ -47,7 +47,7 @@ from pmeds_ros.physics.electromagnetics.conductor import (
 )
 from pmeds_ros.physics.electromagnetics.halbach import HalbachArray
 from pmeds_ros.physics.electromagnetics.levitation import DEFAULT_GRID, track_nodes
-from pmeds_ros.physics.electromagnetics.plate_forces import SpectralNodes
+from pmeds_ros.physics.electromagnetics.plate_forces import SpectralNodes, speed_blocks
 from pmeds_ros.physics.electromagnetics.spectral import SpectralGrid, half_line_nodes
 
 _CHUNK = 20_000  # spectral nodes per block of work; bounds memory
@@ -170,9 +170,13 @@ def plate_heave_damping_limit(
         sl = slice(start, start + _CHUNK)
         s, kp = nodes.s[sl], nodes.k_par[sl]
         decay = (nodes.weight[sl] * nodes.power[sl])[None, :] * np.exp(-2.0 * np.outer(gaps, s))
-        slope = reflection_coefficient_frequency_slope(s[:, None], -np.outer(kp, speeds), plate)
-        c_lift -= decay @ (s[:, None] * slope.imag)
-        c_drag -= decay @ (kp[:, None] * slope.real)
+        lift, drag = np.empty((s.size, speeds.size)), np.empty((s.size, speeds.size))  # (nc, nv) integrands
+        for block in speed_blocks(speeds.size, _CHUNK):  # bounds the temporaries, same sums
+            slope = reflection_coefficient_frequency_slope(s[:, None], -np.outer(kp, speeds[block]), plate)
+            lift[:, block] = s[:, None] * slope.imag
+            drag[:, block] = kp[:, None] * slope.real
+        c_lift -= decay @ lift
+        c_drag -= decay @ drag
     return c_lift / MU0, c_drag / MU0
 
 

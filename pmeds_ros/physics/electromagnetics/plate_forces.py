@@ -25,6 +25,7 @@ from pmeds_ros.physics.constants import MU0
 from pmeds_ros.physics.electromagnetics.conductor import Plate, reflection_coefficient, reflection_coefficient_slope
 
 _CHUNK = 40_000  # spectral nodes per block of work; bounds memory in the maps
+CELLS = 80_000  # spectral nodes x speeds per block of the elementwise work: 1.3 MB per complex temporary
 
 FORCE_MAP_FIELDS = (
     "normal",
@@ -37,6 +38,17 @@ FORCE_MAP_FIELDS = (
     "resistance_dgap_dspeed",
     "cross_damping",
 )
+
+
+def speed_blocks(n_speeds: int, chunk: int) -> list[slice]:
+    """Slices of a map's speed axis (n_speeds long), each of at most CELLS // chunk speeds
+    (at least one). The maps evaluate the reflection coefficients of a block of `chunk`
+    spectral nodes speed block by speed block (their many complex temporaries, of 151
+    relative speeds at once, took 2 GB) into float arrays of all the speeds, and sum those
+    over the nodes in one product each: the sums are the same products as of the whole
+    block, so the maps are the same to the bit (a product of fewer columns rounds otherwise)."""
+    step = max(1, CELLS // chunk)
+    return [slice(start, start + step) for start in range(0, n_speeds, step)]
 
 
 @dataclass(frozen=True)
@@ -77,27 +89,34 @@ def plate_force_map(nodes: SpectralNodes, plate: Plate, gaps: FloatArray, speeds
         base = (nodes.weight[sl] * nodes.power[sl])[:, None]
         decay = np.exp(-2.0 * np.outer(gaps, s))  # (ng, nc)
         decay_s = decay * s
-        kv = -np.outer(kp, speeds)  # k . V with V = -speed, (nc, nv)
-        r = reflection_coefficient(s[:, None], kv, plate)
-        slope = reflection_coefficient_slope(s[:, None], kv, plate)
-        re = base * r.real
-        im = base * (kp / s)[:, None] * r.imag
+        # the integrands over (nc, nv), their reflection coefficients evaluated speed block by speed
+        # block: R's (re, im), then its slope's (dre, dim, cross), so at most three are held
+        re, im = np.empty((s.size, speeds.size)), np.empty((s.size, speeds.size))
+        for block in speed_blocks(speeds.size, _CHUNK):
+            r = reflection_coefficient(s[:, None], -np.outer(kp, speeds[block]), plate)  # k . V, V = -speed
+            re[:, block] = base * r.real
+            im[:, block] = base * (kp / s)[:, None] * r.imag
         out["normal"] -= decay @ re
         out["resistance"] += decay @ im
-        out["normal_dgap"] += decay_s @ (2.0 * re)
-        out["resistance_dgap"] -= decay_s @ (2.0 * im)
-        # d/dspeed of d = -j c kp V = j c kp speed
-        dr = slope * (1j * c * kp)[:, None]
-        dre = base * dr.real
-        dim = base * (kp / s)[:, None] * dr.imag
+        out["normal_dgap"] += 2.0 * (decay_s @ re)  # = decay_s @ (2 re) to the bit: scaling by 2 is exact
+        out["resistance_dgap"] -= 2.0 * (decay_s @ im)
+        dre, dim = re, im  # their memory, reused
+        cross = np.empty((s.size, speeds.size)) if nodes.symmetric_perp else None
+        for block in speed_blocks(speeds.size, _CHUNK):
+            slope = reflection_coefficient_slope(s[:, None], -np.outer(kp, speeds[block]), plate)
+            # d/dspeed of d = -j c kp V = j c kp speed
+            dr = slope * (1j * c * kp)[:, None]
+            dre[:, block] = base * dr.real
+            dim[:, block] = base * (kp / s)[:, None] * dr.imag
+            if cross is not None:
+                # dF_perp/dV_perp at V_perp = 0 (V_perp = minus the source's velocity across)
+                cross[:, block] = base * (kq / s)[:, None] * (slope * (-1j * c * kq)[:, None]).imag
         out["normal_dspeed"] -= decay @ dre
         out["resistance_dspeed"] += decay @ dim
-        out["normal_dgap_dspeed"] += decay_s @ (2.0 * dre)
-        out["resistance_dgap_dspeed"] -= decay_s @ (2.0 * dim)
-        if nodes.symmetric_perp:
-            # dF_perp/dV_perp at V_perp = 0 (V_perp = minus the source's velocity across)
-            cross = (slope * (-1j * c * kq)[:, None]).imag
-            out["cross_damping"] -= decay @ (base * (kq / s)[:, None] * cross)
+        out["normal_dgap_dspeed"] += 2.0 * (decay_s @ dre)
+        out["resistance_dgap_dspeed"] -= 2.0 * (decay_s @ dim)
+        if cross is not None:
+            out["cross_damping"] -= decay @ cross
     for name in out:
         out[name] /= MU0
     return out

@@ -41,7 +41,7 @@ from pmeds_ros.physics.electromagnetics.conductor import (
 from pmeds_ros.physics.electromagnetics.halbach import HalbachArray
 from pmeds_ros.physics.electromagnetics.heave_dynamics import heave_nodes
 from pmeds_ros.physics.electromagnetics.levitation import DEFAULT_GRID
-from pmeds_ros.physics.electromagnetics.plate_forces import SpectralNodes
+from pmeds_ros.physics.electromagnetics.plate_forces import SpectralNodes, speed_blocks
 from pmeds_ros.physics.electromagnetics.spectral import SpectralGrid
 
 _CHUNK = 20_000  # spectral nodes per block of work; bounds memory
@@ -90,8 +90,12 @@ def plate_sway_damping_limit(nodes: SpectralNodes, plate: Plate, gaps: FloatArra
         sl = slice(start, start + _CHUNK)
         s, kp, kq = nodes.s[sl], nodes.k_par[sl], nodes.k_perp[sl]
         decay = (nodes.weight[sl] * nodes.power[sl] * kq * kq / s)[None, :] * np.exp(-2.0 * np.outer(gaps, s))
-        slope = reflection_coefficient_frequency_slope(s[:, None], -np.outer(kp, speeds), plate)
-        c_sway -= decay @ slope.imag
+        integrand = np.empty((s.size, speeds.size))  # (nc, nv)
+        for block in speed_blocks(speeds.size, _CHUNK):  # bounds the temporaries, same sums
+            integrand[:, block] = reflection_coefficient_frequency_slope(
+                s[:, None], -np.outer(kp, speeds[block]), plate
+            ).imag
+        c_sway -= decay @ integrand
     return c_sway / MU0
 
 

@@ -1,6 +1,9 @@
 """The force tables' on-disk cache: one `forces-<key>.npz` per table key
 (`force_tables.table_key`) in the cache folder, `$PMEDS_ROS_CACHE_DIR` or else
-~/.cache/pmeds-ros.
+~/.cache/pmeds-ros. The tables of the shipped scenarios' models ship with the package
+(`resources.SHIPPED_TABLES`, same file names, written by `pmeds-ros tables --ship`): a model
+whose key has a shipped file reads it and builds nothing (a shipped file that cannot be used
+is named in a warning line like a cached one; the cache, then a build, serve instead).
 
 A stored table is used only if it reads back whole: a file that is empty, truncated or
 corrupt (numpy cannot load it, its digest of the arrays does not match, or its grid is
@@ -28,6 +31,7 @@ import numpy as np
 from pmeds_ros.physics.arrays import FloatArray
 from pmeds_ros.physics.electromagnetics import force_tables
 from pmeds_ros.physics.electromagnetics.model import Electromagnetics
+from pmeds_ros.resources import SHIPPED_TABLES
 
 DIGEST = "_digest"  # the entry holding the sha256 of every other entry (name, dtype, shape, bytes)
 
@@ -38,9 +42,20 @@ def default_cache_dir() -> Path:
     return Path(env) if env else Path.home() / ".cache" / "pmeds-ros"
 
 
+def table_name(model: Electromagnetics) -> str:
+    """The file name of `model`'s tables, in the cache and among the shipped ones."""
+    return f"forces-{force_tables.table_key(model)}.npz"
+
+
 def table_path(model: Electromagnetics, cache_dir: Path | None = None) -> Path:
     """The cache file of `model`'s tables (it may not exist)."""
-    return (cache_dir or default_cache_dir()) / f"forces-{force_tables.table_key(model)}.npz"
+    return (cache_dir or default_cache_dir()) / table_name(model)
+
+
+def shipped_path(model: Electromagnetics) -> Path:
+    """The shipped file of `model`'s tables (it exists only for the shipped scenarios' models
+    of this code: `pmeds_ros/tables.py`)."""
+    return SHIPPED_TABLES / table_name(model)
 
 
 def digest(data: dict[str, FloatArray]) -> str:
@@ -97,8 +112,15 @@ def load_tables(
     cache_dir: Path | None = None,
     progress: Callable[[int, int], None] | None = None,
 ) -> force_tables.ForceTables:
-    """The tables for `model`, from the cache when a usable file is there, else built and
-    stored (an unusable file is named in one warning line and replaced)."""
+    """The tables for `model`: the shipped file of its key, else the cache's, else built
+    (`progress(done, total)` as `force_tables.build_tables`: called only by a build) and
+    stored in the cache (an unusable file is named in one warning line and replaced)."""
+    shipped = shipped_path(model)
+    if shipped.exists():
+        try:
+            return read_table(shipped, model)
+        except ValueError as exc:
+            print(f"pmeds-ros: warning: shipped force table {shipped} cannot be used: {exc}", file=sys.stderr)
     path = table_path(model, cache_dir)
     if path.exists():
         try:
