@@ -10,9 +10,9 @@ import numpy as np
 
 from pmeds_ros.commands.argument_types import output_file, within
 from pmeds_ros.commands.scenario_args import add_scenario_arguments, scenario_from_args
-from pmeds_ros.physics.electromagnetics.force_tables import load_tables
 from pmeds_ros.physics.simulation.block_step import build_vehicle
 from pmeds_ros.physics.vehicles.linear_model import linearise, modes
+from pmeds_ros.tables import load_tables_shown
 
 HELP = "trim and linearise a scenario's vehicle; print natural frequencies, damping ratios and mode shapes"
 DESCRIPTION = (
@@ -39,7 +39,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def execute(args: argparse.Namespace) -> int:
     choice = scenario_from_args(args)
     scenario = choice.scenario
-    tables = load_tables(scenario.electromagnetics)
+    tables = load_tables_shown(scenario.electromagnetics)  # a first use's build: with its progress line
     vehicle = build_vehicle(scenario, tables)
     model = linearise(vehicle, tables, scenario.run.speed)
     found = modes(model)

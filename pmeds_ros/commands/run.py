@@ -209,8 +209,8 @@ def run_variant(args: argparse.Namespace, own: list[str], label: str) -> int:
 
 def fitted_scale(scenario: Scenario) -> float:
     """track.scale fitted to the paper's Fig. 17 body peak (`fit_excitation`), printed."""
-    from pmeds_ros.physics.electromagnetics.force_tables import load_tables
     from pmeds_ros.physics.simulation.fit_excitation import FITTED, SEED_FIG17, fit_excitation
+    from pmeds_ros.tables import load_tables_shown
 
     if scenario.vehicle.model != "single_unit":
         raise UsageError(
@@ -219,7 +219,7 @@ def fitted_scale(scenario: Scenario) -> float:
             "`pmeds-ros run --fit-excitation` and set the car's track.scale to the value it prints"
         )
     try:
-        fit = fit_excitation(scenario, load_tables(scenario.electromagnetics))
+        fit = fit_excitation(scenario, load_tables_shown(scenario.electromagnetics))
     except ValueError as exc:
         raise RunError(f"--fit-excitation: {exc}") from None
     print(

@@ -15,7 +15,7 @@ import pytest
 from pmeds_ros.benchmarks.first_run import BUILD_MEMORY
 from pmeds_ros.physics.electromagnetics import table_cache
 from pmeds_ros.physics.electromagnetics.force_tables import table_key
-from pmeds_ros.resources import SHIPPED_TABLES
+from pmeds_ros.resources import SHIPPED_TABLES, SWEEP
 from pmeds_ros.tables import BUILT_WITH, blas_signature, load_tables_shown, shipped_models, shipped_state
 from tests.faults.test_inputs import tiny_model
 
@@ -62,6 +62,19 @@ def test_a_build_shows_one_updating_line_and_quiet_shows_none(
     load_tables_shown(tiny_model(), cache_dir=tmp_path / "a")  # cached: nothing to say
     load_tables_shown(tiny_model(), quiet=True, cache_dir=tmp_path / "b")  # a build, quiet
     assert capsys.readouterr().out == "" and (tmp_path / "b" / name).exists()
+
+
+def test_the_shipped_study_prepares_its_tables_without_a_build(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """`pmeds-ros sweep` loads every case's tables before the cases start (a build would show
+    its progress there): the shipped study's are shipped, so nothing is built or printed."""
+    from pmeds_ros.analysis.sweep import load_sweep, prepare_tables, sweep_runs
+
+    monkeypatch.setenv("PMEDS_ROS_CACHE_DIR", str(tmp_path))
+    spec, scenario = load_sweep(SWEEP)
+    prepare_tables(sweep_runs(spec, scenario))
+    assert capsys.readouterr().out == "" and list(tmp_path.iterdir()) == []
 
 
 # builds a model's tables in a process of its own (never from a file), stores them, prints its peak RSS
