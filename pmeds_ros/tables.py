@@ -5,7 +5,7 @@ A model's tables (`physics/electromagnetics/force_tables.py`) are keyed by its p
 and the electromagnetics code (`force_tables.table_key`). The models that the shipped
 scenarios (`resources.SCENARIOS`) and the shipped study (`resources.SWEEP`) resolve to have
 their tables shipped in the package (`resources.SHIPPED_TABLES`, one `forces-<key>.npz`
-each, about 0.6 MB), so their first run builds nothing. A change to the electromagnetics
+each, about 0.5 MB), so their first run builds nothing. A change to the electromagnetics
 code changes every key: the shipped files are then stale, `tests/physics/test_shipped_tables.py`
 fails until `pmeds-ros tables --ship` has rebuilt them, and until then a first run builds its
 tables (about a minute), showing its progress.
