@@ -35,11 +35,11 @@ from pmeds_ros.interface.plan import PlannedNode, RunPlaces, RunPlan, plan_run
 from pmeds_ros.interface.scene import body_points
 from pmeds_ros.interface.topics import VEHICLE_STATE
 from pmeds_ros.nodes.supervision import PARENT_ENV
-from pmeds_ros.physics.electromagnetics.force_tables import load_tables
 from pmeds_ros.physics.scenario import Scenario
 from pmeds_ros.physics.vehicles.vehicle import MeasuringPoint
 from pmeds_ros.preflight import RunPlace, check_run
 from pmeds_ros.process_cpu import SteppingCpu
+from pmeds_ros.tables import load_tables_shown
 
 DOMAIN_RANGE = range(1, 102)  # ROS 2 domain IDs that map to valid ports on Linux
 
@@ -304,7 +304,7 @@ class Graph:
         self, scenario: Scenario, resolved: dict[str, Any], options: RunOptions, specs: Sequence[NodeSpec] = NODES
     ) -> RunReport:
         """Run one case (what `run` does), on this graph's processes when they fit it."""
-        tables = load_tables(scenario.electromagnetics)  # build the cache once here, not in every node
+        tables = load_tables_shown(scenario.electromagnetics, options.quiet)  # built once here, not per node
         default = f"{scenario.run.name}-{datetime.now().strftime('%Y%m%d-%H%M%S')}"
         name = options.name if options.name is not None else default  # '' is refused by check_run, not replaced
         if options.domain_id is not None and options.domain_id != self.domain().domain:

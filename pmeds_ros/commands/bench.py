@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from pmeds_ros.bagio import read_messages
-from pmeds_ros.benchmarks import attach, endurance, long_runs, sweep, teardown
+from pmeds_ros.benchmarks import attach, endurance, first_run, long_runs, sweep, teardown
 from pmeds_ros.benchmarks.goals import Direction, Figure, Goal, goal_lines
 from pmeds_ros.commands.argument_types import positive_seconds
 from pmeds_ros.config import (
@@ -188,7 +188,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "what",
         nargs="?",
         default="forces",
-        choices=["forces", "graph", "car", "long", "endurance", "teardown", "sweep", "attach"],
+        choices=["forces", "graph", "car", "long", "endurance", "teardown", "sweep", "attach", "first-run"],
         help="forces: the force tables; graph: the node graph on the single-unit rig against a bare "
         "4-process ping-pong chain with the same messages, in the same run; car: the full car at 1 kHz "
         "physics and 110 m/s, monolithic runner and node graph with recording; long: the full car through "
@@ -196,7 +196,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "scenarios at 50, 80 and 110 m/s and every case of --sweep, monolithic, for --duration s each (default 600), "
         "each finished or ended by the gap event it names, with its gap extremes; teardown: the seconds each node "
         "takes to exit after its orchestrator is SIGKILLed; sweep: the sweep against --baseline's and its stepping "
-        "CPU; attach: how soon an attached and a cold run step (default: %(default)s)",
+        "CPU; attach: how soon an attached and a cold run step; first-run: the single-unit rig with an empty "
+        "force-table cache against the same run warm, and a table build's peak memory "
+        "(`pmeds_ros/benchmarks/first_run.py`) "
+        "(default: %(default)s)",
     )
     parser.add_argument(
         "--duration",
@@ -269,6 +272,8 @@ def execute(args: argparse.Namespace) -> int:
         return sweep.bench_sweep(args.baseline, args.cases, args.workers, machine())
     if args.what == "attach":
         return attach.bench_attach(args.runs, machine())
+    if args.what == "first-run":
+        return first_run.bench_first_run("single_unit", args.duration or 5.0, machine())
     if args.what == "endurance":
         return endurance.bench_endurance(args.duration or 600.0, args.sweep, machine())
     if args.duration is None:
