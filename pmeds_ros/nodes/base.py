@@ -123,6 +123,22 @@ class RigNode(LifecycleNode):
         self.case_parameters: list[str] = []
         self.case_callbacks: list[Callable[[list[Parameter]], SetParametersResult]] = []
         self.new_case()
+        # a node class that builds itself in its __init__ (no `setup` of its own: one written
+        # before the nodes were managed) runs one case, from its start-up parameters
+        self.legacy = type(self).setup is RigNode.setup
+        if self.legacy:
+            self.common_parameters()
+
+    def common_parameters(self) -> None:
+        """Declare the parameters every node has (the class docstring) and take their values."""
+        self.scenario_path = str(self.parameter("scenario", "", "the resolved scenario YAML this node runs"))
+        self.expected_subscribers = int(
+            self.parameter("expected_subscribers", 1, "subscribers per publisher without `graph`", lo=0, hi=64)
+        )
+        graph = str(self.parameter("graph", "", "the run's nodes, comma-separated (see interface.topics)"))
+        self.graph = tuple(n for n in graph.split(",") if n)
+        plan = str(self.parameter("run_plan", "", "the run plan YAML (interface.plan): the run's nodes and topics"))
+        self.plan = read_plan(plan) if plan else None
 
     def new_case(self) -> None:
         """The common state of a case, empty."""
@@ -161,17 +177,14 @@ class RigNode(LifecycleNode):
 
     # ---- lifecycle transitions ----------------------------------------------------------
     def on_configure(self, state: LifecycleState) -> TransitionCallbackReturn:
+        if self.legacy:  # built by its __init__ already
+            self.in_case = True
+            return TransitionCallbackReturn.SUCCESS
         self.new_case()
+        self.forget_parameters()
         self._parameter_overrides = {**self.startup, **self.case}
         try:
-            self.scenario_path = str(self.parameter("scenario", "", "the resolved scenario YAML this node runs"))
-            self.expected_subscribers = int(
-                self.parameter("expected_subscribers", 1, "subscribers per publisher without `graph`", lo=0, hi=64)
-            )
-            graph = str(self.parameter("graph", "", "the run's nodes, comma-separated (see interface.topics)"))
-            self.graph = tuple(n for n in graph.split(",") if n)
-            plan = str(self.parameter("run_plan", "", "the run plan YAML (interface.plan): the run's nodes and topics"))
-            self.plan = read_plan(plan) if plan else None
+            self.common_parameters()
             self.in_case = True
             self.setup()
         except RigError as exc:
@@ -216,7 +229,7 @@ class RigNode(LifecycleNode):
         return {id(e) for group in groups for e in group}
 
     def end_case(self) -> None:
-        """Destroy every entity the case made, forget its parameters and their callbacks."""
+        """Destroy every entity the case made and its parameters' callbacks."""
         for handler in self.data_events:  # destroying a subscription removes its handlers from the waitables
             self.add_waitable(handler)
         self.data_events.clear()
@@ -231,12 +244,17 @@ class RigNode(LifecycleNode):
         for callback in self.case_callbacks:
             self.remove_on_set_parameters_callback(callback)
         self.case_callbacks.clear()
+        self.new_case()
+        self.in_case = False
+
+    def forget_parameters(self) -> None:
+        """Undeclare the last case's parameters. They stay declared until the next case is
+        configured: between cases `ros2 param get` shows the last case's values and a set
+        (a `ros2 param set` as a run ends) is answered."""
         for name in self.case_parameters:  # read-only ones cannot be undeclared through rclpy's API
             self._parameters.pop(name, None)
             self._descriptors.pop(name, None)
         self.case_parameters.clear()
-        self.new_case()
-        self.in_case = False
 
     def on_parameters_set(self, callback: Callable[[list[Parameter]], SetParametersResult]) -> None:
         """rclpy's `add_on_set_parameters_callback` for the case: removed when it ends."""

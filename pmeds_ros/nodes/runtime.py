@@ -220,6 +220,14 @@ class Commands:
                     self.queue.put(command)
         self.queue.put(None)
 
+    def first(self) -> Command | None:
+        """Wait for the first configure command (None: the input ended first)."""
+        while True:
+            command = self.queue.get()
+            if command is None or command.action == "configure":
+                self.ended |= command is None
+                return command
+
     def next(self) -> Command | None:
         """The next command, None if none is waiting; `ended` once the input has ended."""
         try:
@@ -341,6 +349,23 @@ def serve_cases(node: RigNode) -> tuple[int, bool]:
         report(Finished(code))
 
 
+def built_by_init(factory: Callable[[], RigNode]) -> bool:
+    """Whether `factory` is a node class that builds itself in its __init__ (no `setup`)."""
+    return isinstance(factory, type) and issubclass(factory, RigNode) and factory.setup is RigNode.setup
+
+
+def one_case(node: RigNode, commands: Commands) -> tuple[int, bool]:
+    """A node class built by its __init__, under an orchestrator (its first case's
+    parameters were its start-up ones): it runs that case and the process ends (the
+    orchestrator starts a new one for the next case). (exit status, interrupted)."""
+    configure(node, {})
+    end = run_case(node, commands)
+    code = end_case(node, interrupted=end is CaseEnd.INTERRUPTED)
+    if end is not CaseEnd.INTERRUPTED and code == ExitCode.OK:
+        report(Finished(code))
+    return code, end is CaseEnd.INTERRUPTED
+
+
 def spin(node: RigNode) -> bool:
     """Configure the node from its start-up parameters, run its one case until it has
     finished or SIGINT (`run_case`), and return False when SIGINT ended it."""
@@ -401,12 +426,24 @@ def _run_node(factory: Callable[[], RigNode], argv: list[str] | None) -> int:
     ended = False  # the last case has ended (its status is `code`)
     try:
         die_with_parent()  # before rclpy starts
-        rclpy.init(args=argv if argv is not None else sys.argv)
-        node = factory()
-        if cases:
+        if cases and built_by_init(factory):
+            commands = Commands(sys.stdin)
+            first = commands.first()
+            if first is None:  # the graph closed before its first case
+                return int(ExitCode.OK)
+            words = [f"{name}:={value}" for name, value in first.parameters.items()]
+            rclpy.init(args=[sys.argv[0], "--ros-args", *(w for word in words for w in ("-p", word))])
+            node = factory()
+            code, interrupted = one_case(node, commands)
+            ended = True
+        elif cases:
+            rclpy.init(args=argv if argv is not None else sys.argv)
+            node = factory()
             code, interrupted = serve_cases(node)
             ended = True
         else:
+            rclpy.init(args=argv if argv is not None else sys.argv)
+            node = factory()
             interrupted = not spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         interrupted = True
