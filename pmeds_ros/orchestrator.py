@@ -364,7 +364,7 @@ class Graph:
             self.end_case(nodes)
             wall = time.perf_counter() - start
         except KeyboardInterrupt as exc:  # Ctrl-C, SIGTERM, SIGHUP: the nodes are stopped
-            self.nodes = []
+            self.stop()  # those of a start it interrupted too
             if isinstance(exc, RunInterrupted):
                 raise
             raise RunInterrupted(bag) from None
@@ -399,7 +399,9 @@ class Graph:
         if profile.note and not options.quiet:
             print(profile.note, flush=True)
         env = {**node_environment(lease.domain, options.discovery_range), **profile.env, status.CASES_ENV: "1"}
-        self.nodes = [_start(n, env, run_dir, lease.fd) for n in plan.nodes]
+        self.nodes = []
+        for n in plan.nodes:  # one by one: an interrupt meanwhile stops those started (`stop`)
+            self.nodes.append(_start(n, env, run_dir, lease.fd))
         self.started += 1
 
     def end_case(self, nodes: list[NodeProcess]) -> None:
