@@ -48,9 +48,17 @@ def participant_lease(stall_timeout: float) -> float:
     return max(FAST_DDS_LEASE, stall_timeout + LEASE_MARGIN)
 
 
+# ns between a reliable writer's heartbeats (Fast DDS's default: 3 s). A reader acknowledges
+# what it has on a heartbeat, so a writer waiting for every acknowledgement (the dynamics
+# as a run ends, before it cleans its case up) waited up to 3 s for the next one: measured,
+# 2.2-2.5 s at the end of every run; and a paused reader's missed samples come again on it
+HEARTBEAT_NS = 100_000_000
+
+
 def profile_xml(lease: float) -> str:
     """A Fast DDS XML profile file whose default participant profile has a lease of
-    `lease` s (whole seconds, rounded up) and Fast DDS's defaults otherwise."""
+    `lease` s (whole seconds, rounded up) and whose default writer profile a heartbeat
+    period of HEARTBEAT_NS; Fast DDS's defaults otherwise."""
     seconds = min(_MAX_SECONDS, math.ceil(lease)) if math.isfinite(lease) else _MAX_SECONDS
     return (
         '<?xml version="1.0" encoding="UTF-8" ?>\n'
@@ -62,6 +70,9 @@ def profile_xml(lease: float) -> str:
         f"      <leaseDuration><sec>{seconds}</sec><nanosec>0</nanosec></leaseDuration>\n"
         "    </discovery_config></builtin></rtps>\n"
         "  </participant>\n"
+        '  <data_writer profile_name="pmeds_ros_writer" is_default_profile="true">\n'
+        f"    <times><heartbeatPeriod><sec>0</sec><nanosec>{HEARTBEAT_NS}</nanosec></heartbeatPeriod></times>\n"
+        "  </data_writer>\n"
         "</profiles>\n"
     )
 

@@ -105,7 +105,7 @@ class StallClock:
 
     A node that resumes after being stopped restarts the clock: the graph then gets a whole
     stall timeout to catch up (a reliable writer resends what a paused reader missed at its
-    next heartbeat, every 3 s in Fast DDS, and a long backlog may take a few rounds), so a
+    next heartbeat, every 0.1 s in the rig's DDS profile, and a long backlog may take a few rounds), so a
     pause shorter than the stall timeout never ends the run, while a node stopped for longer
     still does, named (`stalled`)."""
 

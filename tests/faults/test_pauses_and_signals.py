@@ -57,6 +57,11 @@ def test_the_lease_outlasts_the_stall_timeout() -> None:
     participant = ET.fromstring(profile_xml(40.0).split("\n", 1)[1]).find("{*}participant")
     assert participant is not None and participant.get("is_default_profile") == "true"  # what rmw_fastrtps takes
     assert "<sec>2147483647</sec>" in profile_xml(float("inf"))  # a Duration_t's int32 seconds
+    # every writer heartbeats every 0.1 s: a run's end waits for acknowledgements, sent on heartbeats
+    writer = ET.fromstring(profile_xml(40.0).split("\n", 1)[1]).find("{*}data_writer")
+    assert writer is not None and writer.get("is_default_profile") == "true"
+    period = writer.find("{*}times/{*}heartbeatPeriod")
+    assert period is not None and (period.findtext("{*}sec"), period.findtext("{*}nanosec")) == ("0", "100000000")
 
 
 def test_the_run_writes_its_profile_unless_the_user_has_one(tmp_path: Path) -> None:
