@@ -1,12 +1,16 @@
 """How soon a run steps, attached to a warm rig and cold (`pmeds-ros bench attach`).
 
-A `pmeds-ros serve` on a socket of its own; once it serves, `--runs` times each in a fresh
+A `pmeds-ros serve` on a socket of its own; once it serves and has run one attached case
+(unmeasured: on a server just started it also waits for the nodes' start-up), `--runs`
+times each in a fresh
 process: `pmeds-ros run --attach --rate 1` of the single unit, then the same run cold
 (`pmeds-ros run --rate 1`). The figure of each is the wall time from the command's start
 until its stepping began, read from its first progress line: at real time the run's
 simulated time t is the wall time since stepping began, so stepping began t before the
 line arrived (the line's t is the dynamics' last report, so the figure is an upper
-bound). The goal: an attached run steps within `ATTACH_LIMIT` s of the command.
+bound). Each run goes on to its end (an interrupted case stops the rig's processes, and
+the next attached run would find them cold). The goal: an attached run steps within
+`ATTACH_LIMIT` s of the command.
 """
 
 from __future__ import annotations
@@ -66,15 +70,21 @@ def time_to_step(args: Sequence[str], env: dict[str, str]) -> float:
             text += chunk.decode(errors="replace")
             found = _PROGRESS.search(text)
             if found:
-                return time.monotonic() - float(found.group(1)) - start
+                stepped = time.monotonic() - float(found.group(1)) - start
+                # the run goes on to its end: an interrupted case would leave the rig cold for the next
+                rest, _ = process.communicate(timeout=TIMEOUT)
+                if process.returncode != 0:
+                    raise RuntimeError(f"pmeds-ros {' '.join(args)} failed:\n{(text + rest.decode())[-2000:]}")
+                return stepped
         raise RuntimeError(f"no progress line from pmeds-ros {' '.join(args)}:\n{text[-2000:]}")
     finally:
-        process.send_signal(signal.SIGINT)
-        try:
-            process.communicate(timeout=60)
-        except subprocess.TimeoutExpired:
-            process.kill()
-            process.communicate()
+        if process.poll() is None:
+            process.send_signal(signal.SIGINT)
+            try:
+                process.communicate(timeout=60)
+            except subprocess.TimeoutExpired:
+                process.kill()
+                process.communicate()
 
 
 def bench_attach(runs: int, machine: str) -> int:
@@ -96,6 +106,11 @@ def bench_attach(runs: int, machine: str) -> int:
                 raise RuntimeError(f"pmeds-ros serve did not start: {line}")
             print(f"bench attach on {machine}: {runs} runs of the single unit at real time, attached and cold")
             attached, cold = [], []
+            # the first case on a server just started also waits for its nodes' start-up (imports)
+            first = time_to_step(
+                ["run", "--attach", "--socket", str(socket), *RUN, "--bag-dir", folder, "--name", "w"], env
+            )
+            print(f"  first attached run, unmeasured (the nodes were still starting): {first:.2f} s to the first step")
             for i in range(runs):
                 bags = ["--bag-dir", folder, "--name"]
                 attached.append(time_to_step(["run", "--attach", "--socket", str(socket), *RUN, *bags, f"a{i}"], env))
