@@ -49,16 +49,18 @@ GOALS = (
     ),
 )
 
-# builds the tables of a scenario's model (never from a file) and prints its peak RSS and wall time as JSON
+# builds the tables of a scenario's model (never from a file) and prints its peak RSS (VmHWM: ru_maxrss
+# of a child carries its parent's peak) and wall time as JSON
 _BUILD = """
-import json, resource, sys, time
+import json, sys, time
 from pmeds_ros.config import load_scenario
+from pmeds_ros.interface.status import peak_rss
 from pmeds_ros.physics.electromagnetics.force_tables import build_tables
 model = load_scenario(sys.argv[1])[0].electromagnetics
 started = time.perf_counter()
 build_tables(model)
 seconds = time.perf_counter() - started
-print(json.dumps({"peak_bytes": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024, "seconds": seconds}))
+print(json.dumps({"peak_bytes": peak_rss(), "seconds": seconds}))
 """
 
 

@@ -78,14 +78,16 @@ def test_the_shipped_study_prepares_its_tables_without_a_build(
 
 
 # builds a model's tables in a process of its own (never from a file), stores them, prints its peak RSS
+# (VmHWM, `status.peak_rss`: ru_maxrss of a child started by a large pytest process carries the parent's peak)
 _BUILD = """
-import json, resource, sys
+import json, sys
 import numpy as np
+from pmeds_ros.interface.status import peak_rss
 from pmeds_ros.physics.electromagnetics.force_tables import build_tables
 from pmeds_ros.tables import shipped_models
 data = build_tables(shipped_models()[sys.argv[1]])
 np.savez(sys.argv[2], **data)
-print(json.dumps({"peak_bytes": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024}))
+print(json.dumps({"peak_bytes": peak_rss()}))
 """
 
 
