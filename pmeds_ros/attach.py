@@ -22,7 +22,7 @@ OWN = ("--attach",)  # this client's options, not the run's (with --socket PATH)
 
 
 def default_socket() -> Path:
-    """$XDG_RUNTIME_DIR/pmeds-ros.sock, else /tmp/pmeds-ros-<uid>.sock (`serve.default_socket`)."""
+    """$XDG_RUNTIME_DIR/pmeds-ros.sock, else pmeds-ros-<uid>.sock in the temporary folder."""
     runtime = os.environ.get("XDG_RUNTIME_DIR")
     if runtime and Path(runtime).is_dir():
         return Path(runtime) / "pmeds-ros.sock"

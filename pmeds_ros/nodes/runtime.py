@@ -264,13 +264,16 @@ def run_case(node: RigNode, commands: Commands | None) -> CaseEnd:
     or SIGINT comes. Without `commands` (no orchestrator) the node activates itself when
     it wants to (`wants_activation`); with them, on the orchestrator's activate."""
     loop = make_loop(node, node.data_subscriptions(), node.data_events)
+    activated = False  # without commands: the state is looked up until then, not on every message
     try:
         while rclpy.ok() and not node.finished():
             if node.error is not None:  # a transition another client asked for
                 raise node.error
             if commands is None:
-                if state_of(node) == "inactive" and node.wants_activation():
-                    transition(node, node.trigger_activate)
+                if not activated and node.wants_activation():
+                    if state_of(node) == "inactive":
+                        transition(node, node.trigger_activate)
+                    activated = True
             else:
                 command = commands.next()
                 if commands.ended:
